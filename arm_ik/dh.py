@@ -1,0 +1,419 @@
+"""Denavit–Hartenberg tables: the value types, their file format, and vectorised DH FK.
+
+Two conventions are supported and a table always says which one it uses:
+
+* :attr:`Convention.STANDARD` (distal, Spong): ``A_i = Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i)``.
+* :attr:`Convention.MODIFIED` (proximal, Craig): ``A_i = Rx(α_{i-1}) Tx(a_{i-1}) Rz(θ_i) Tz(d_i)``;
+  row ``i`` of a modified table stores ``α_{i-1}`` and ``a_{i-1}`` as Craig prints them.
+
+In both, ``θ_i = q_i + theta_offset_i`` and the chain is ``base · A_1 ⋯ A_n · tool``.
+Everything in memory is SI (m, rad); files state their length unit (``m``, ``cm``, ``mm``).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import re
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from arm_ik.exceptions import DHTableError, InvalidInputError
+
+LENGTH_UNITS: dict[str, float] = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+ANGLE_UNITS: dict[str, float] = {"rad": 1.0, "deg": math.pi / 180.0}
+_ROW_FIELDS = ("name", "a", "alpha", "d", "theta_offset", "lower", "upper")
+_REQUIRED_ROW_FIELDS = ("a", "alpha", "d")
+
+
+class Convention(enum.Enum):
+    """Which DH convention a table is written in."""
+
+    STANDARD = "standard"
+    MODIFIED = "modified"
+
+
+@dataclass(frozen=True)
+class DHRow:
+    """One joint of a DH table (SI units).
+
+    Attributes:
+        a: link length [m] (``a_{i-1}`` in the modified convention).
+        alpha: link twist [rad] (``α_{i-1}`` in the modified convention).
+        d: link offset [m].
+        theta_offset: joint-angle offset [rad]; ``θ_i = q_i + theta_offset``.
+        name: joint name.
+        lower: lower joint limit on ``q_i`` [rad].
+        upper: upper joint limit on ``q_i`` [rad].
+    """
+
+    a: float
+    alpha: float
+    d: float
+    theta_offset: float = 0.0
+    name: str = "joint"
+    lower: float = -math.pi
+    upper: float = math.pi
+
+    def __post_init__(self) -> None:
+        for name in ("a", "alpha", "d", "theta_offset", "lower", "upper"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise DHTableError(f"must be a finite number, got {value!r}", field=name)
+        if self.lower > self.upper:
+            raise DHTableError(
+                f"lower limit {self.lower:.6g} rad is above upper limit {self.upper:.6g} rad",
+                field="lower",
+            )
+
+
+def _as_transform(value: ArrayLike | None, name: str) -> NDArray[np.float64]:
+    if value is None:
+        out = np.eye(4)
+    else:
+        out = np.array(value, dtype=np.float64)
+        if out.shape != (4, 4):
+            raise InvalidInputError(name, "a (4, 4) homogeneous transform", f"shape {out.shape}")
+        if not np.all(np.isfinite(out)):
+            raise InvalidInputError(name, "finite values", "NaN or inf")
+        rot = out[:3, :3]
+        if np.abs(rot.T @ rot - np.eye(3)).max() > 1e-9 or np.linalg.det(rot) < 0:
+            raise InvalidInputError(name, "an orthonormal rotation with det +1", "another matrix")
+        if np.abs(out[3] - [0, 0, 0, 1]).max() > 0:
+            raise InvalidInputError(name, "last row [0, 0, 0, 1]", f"{out[3].tolist()}")
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True)
+class DHTable:
+    """A serial revolute chain described by DH parameters (SI units).
+
+    Attributes:
+        rows: one :class:`DHRow` per joint, base to tip.
+        convention: the DH convention the rows are written in.
+        name: table name, used for the generated URDF robot and link names.
+        transform_base_to_world: fixed transform before the first joint, shape (4, 4).
+        transform_tool_to_flange: fixed transform after the last joint, shape (4, 4).
+        source: the file the table was read from, if any.
+        citation: where the table comes from (free text).
+    """
+
+    rows: tuple[DHRow, ...]
+    convention: Convention
+    name: str = "dh_arm"
+    transform_base_to_world: NDArray[np.float64] = field(default_factory=lambda: np.eye(4))
+    transform_tool_to_flange: NDArray[np.float64] = field(default_factory=lambda: np.eye(4))
+    source: str | None = None
+    citation: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.convention, Convention):
+            raise DHTableError(
+                f"convention must be a Convention, got {self.convention!r}", source=self.source
+            )
+        if len(self.rows) == 0:
+            raise DHTableError("a DH table needs at least one row", source=self.source)
+        object.__setattr__(self, "rows", tuple(self.rows))
+        base = _as_transform(self.transform_base_to_world, "transform_base_to_world")
+        tool = _as_transform(self.transform_tool_to_flange, "transform_tool_to_flange")
+        object.__setattr__(self, "transform_base_to_world", base)
+        object.__setattr__(self, "transform_tool_to_flange", tool)
+        names = [r.name for r in self.rows]
+        if len(set(names)) != len(names):
+            raise DHTableError(f"joint names must be unique, got {names}", source=self.source)
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.rows)
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Joint names, base to tip."""
+        return [r.name for r in self.rows]
+
+    @property
+    def lower(self) -> NDArray[np.float64]:
+        """Lower joint limits [rad], shape (n,)."""
+        return np.array([r.lower for r in self.rows])
+
+    @property
+    def upper(self) -> NDArray[np.float64]:
+        """Upper joint limits [rad], shape (n,)."""
+        return np.array([r.upper for r in self.rows])
+
+    def split_transforms(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Fixed parts of each row, before and after its joint rotation.
+
+        ``A_i = pre_i · Rz(θ_i) · post_i``: standard rows have ``pre = I`` and
+        ``post = Tz(d) Tx(a) Rx(α)``; modified rows have ``pre = Rx(α) Tx(a)`` and
+        ``post = Tz(d)``. The URDF generator and the FK share this split.
+
+        Returns:
+            ``(pre, post)``, each of shape (n, 4, 4).
+        """
+        a = np.array([r.a for r in self.rows])
+        alpha = np.array([r.alpha for r in self.rows])
+        d = np.array([r.d for r in self.rows])
+        rx = _rot_x(alpha)
+        tz = _trans(np.zeros_like(d), d)
+        tx = _trans(a, np.zeros_like(a))
+        eye = np.broadcast_to(np.eye(4), (self.n, 4, 4))
+        if self.convention is Convention.STANDARD:
+            return eye.copy(), tz @ tx @ rx
+        return rx @ tx, tz
+
+    def fk(self, q: ArrayLike, *, all_frames: bool = False) -> NDArray[np.float64]:
+        """DH forward kinematics, vectorised over configurations.
+
+        Args:
+            q: joint angles [rad], shape (n,) or (N, n).
+            all_frames: also return the frame after each joint.
+
+        Returns:
+            ``transform_tool_to_world`` of shape (4, 4) or (N, 4, 4); with ``all_frames``,
+            shape (N, n + 1, 4, 4) (or (n + 1, 4, 4)): the frames after joints 1..n, then the tool.
+        """
+        q_arr = np.asarray(q, dtype=np.float64)
+        single = q_arr.ndim == 1
+        q2 = np.atleast_2d(q_arr)
+        if q2.ndim != 2 or q2.shape[1] != self.n:
+            raise InvalidInputError("q", f"shape ({self.n},) or (N, {self.n})", f"{q_arr.shape}")
+        theta = q2 + np.array([r.theta_offset for r in self.rows])
+        pre, post = self.split_transforms()
+        rz = _rot_z(theta)  # (N, n, 4, 4)
+        current = np.broadcast_to(self.transform_base_to_world, (q2.shape[0], 4, 4)).copy()
+        frames = []
+        for i in range(self.n):
+            current = current @ pre[i] @ rz[:, i] @ post[i]
+            frames.append(current)
+        frames.append(current @ self.transform_tool_to_flange)
+        if all_frames:
+            out = np.stack(frames, axis=1)
+            return out[0] if single else out
+        return frames[-1][0] if single else frames[-1]
+
+
+def _rot_z(theta: NDArray[np.float64]) -> NDArray[np.float64]:
+    c, s = np.cos(theta), np.sin(theta)
+    out = np.zeros((*theta.shape, 4, 4))
+    out[..., 0, 0], out[..., 0, 1] = c, -s
+    out[..., 1, 0], out[..., 1, 1] = s, c
+    out[..., 2, 2] = out[..., 3, 3] = 1.0
+    return out
+
+
+def _rot_x(alpha: NDArray[np.float64]) -> NDArray[np.float64]:
+    c, s = np.cos(alpha), np.sin(alpha)
+    out = np.zeros((*alpha.shape, 4, 4))
+    out[..., 0, 0] = out[..., 3, 3] = 1.0
+    out[..., 1, 1], out[..., 1, 2] = c, -s
+    out[..., 2, 1], out[..., 2, 2] = s, c
+    return out
+
+
+def _trans(x: NDArray[np.float64], z: NDArray[np.float64]) -> NDArray[np.float64]:
+    out = np.zeros((*x.shape, 4, 4))
+    out[..., :, :] = np.eye(4)
+    out[..., 0, 3] = x
+    out[..., 2, 3] = z
+    return out
+
+
+def transform_from_xyz_rpy(xyz: Sequence[float], rpy: Sequence[float]) -> NDArray[np.float64]:
+    """Homogeneous transform from a translation and URDF roll-pitch-yaw angles.
+
+    Args:
+        xyz: translation [m].
+        rpy: roll, pitch, yaw [rad]; ``R = Rz(yaw) Ry(pitch) Rx(roll)`` as in URDF.
+
+    Returns:
+        The transform, shape (4, 4).
+    """
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = (math.cos(r), math.sin(r), math.cos(p), math.sin(p),
+                              math.cos(y), math.sin(y))  # fmt: skip
+    out = np.eye(4)
+    out[:3, :3] = [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+    out[:3, 3] = xyz
+    return out
+
+
+# --------------------------------------------------------------------------- file format
+
+_PI_EXPR = re.compile(
+    r"^\s*(?P<sign>[+-]?)\s*(?P<num>\d+(?:\.\d*)?|\.\d+)?\s*\*?\s*pi\s*"
+    r"(?:/\s*(?P<den>\d+(?:\.\d*)?))?\s*$",
+    re.IGNORECASE,
+)
+_UNIT_EXPR = re.compile(
+    r"^\s*(?P<value>[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)\s*(?P<unit>deg|rad)\s*$"
+)
+
+
+def parse_angle(value: Any, unit: str) -> float:
+    """Parse an angle from a DH file into radians.
+
+    Accepted: a number (in ``unit``), a multiple of pi (``"pi/2"``, ``"-Pi/2"``,
+    ``"2*pi/3"``), or a number with its own unit (``"15 deg"``, ``"0.3 rad"``).
+
+    Raises:
+        ValueError: the value is none of those, or not finite.
+    """
+    if isinstance(value, bool):
+        raise ValueError(f"expected an angle, got {value!r}")
+    if isinstance(value, (int, float)):
+        out = float(value) * ANGLE_UNITS[unit]
+    elif isinstance(value, str):
+        if m := _PI_EXPR.match(value):
+            num = float(m["num"]) if m["num"] else 1.0
+            den = float(m["den"]) if m["den"] else 1.0
+            out = (-1.0 if m["sign"] == "-" else 1.0) * num * math.pi / den
+        elif m := _UNIT_EXPR.match(value):
+            out = float(m["value"]) * ANGLE_UNITS[m["unit"]]
+        else:
+            raise ValueError(f"cannot read {value!r} as an angle (use 1.2, 'pi/2' or '15 deg')")
+    else:
+        raise ValueError(f"expected an angle, got {value!r}")
+    if not math.isfinite(out):
+        raise ValueError(f"must be finite, got {value!r}")
+    return out
+
+
+def _number(value: Any, scale: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"expected a number, got {value!r}")
+    out = float(value) * scale
+    if not math.isfinite(out):
+        raise ValueError(f"must be finite, got {value!r}")
+    return out
+
+
+def _read_transform(
+    spec: Any, key: str, length_scale: float, angle_unit: str, source: str
+) -> NDArray[np.float64]:
+    if not isinstance(spec, Mapping) or set(spec) - {"xyz", "rpy"}:
+        raise DHTableError(
+            "must be a table with keys 'xyz' (length unit) and 'rpy' (angle unit)",
+            source=source,
+            field=key,
+        )
+    try:
+        xyz = [_number(v, length_scale) for v in spec.get("xyz", [0, 0, 0])]
+        rpy = [parse_angle(v, angle_unit) for v in spec.get("rpy", [0, 0, 0])]
+    except (ValueError, TypeError) as err:
+        raise DHTableError(str(err), source=source, field=key) from None
+    if len(xyz) != 3 or len(rpy) != 3:
+        raise DHTableError("'xyz' and 'rpy' need 3 values each", source=source, field=key)
+    return transform_from_xyz_rpy(xyz, rpy)
+
+
+def _choice(doc: Mapping[str, Any], key: str, options: Sequence[str], source: str) -> str:
+    if key not in doc:
+        raise DHTableError(f"missing; one of {', '.join(options)}", source=source, field=key)
+    value = doc[key]
+    if value not in options:
+        raise DHTableError(
+            f"unknown value {value!r}; expected one of {', '.join(options)}",
+            source=source,
+            field=key,
+        )
+    return str(value)
+
+
+def load_dh(path: str | Path, *, n_joints: int | None = 7) -> DHTable:
+    """Read a DH table from a TOML file.
+
+    The file gives ``convention`` (``standard``/``modified``), ``length_unit``
+    (``m``/``cm``/``mm``), ``angle_unit`` (``rad``/``deg``), optional ``name``,
+    ``citation``, ``base`` and ``tool`` (``{xyz = [...], rpy = [...]}``), and one
+    ``[[joints]]`` table per joint with ``a``, ``alpha``, ``d`` and optional ``name``,
+    ``theta_offset``, ``lower``, ``upper``. See ``models/paper_arm.toml``.
+
+    Args:
+        path: the file.
+        n_joints: required number of rows (``None`` accepts any).
+
+    Returns:
+        The table, in SI units.
+
+    Raises:
+        DHTableError: naming the file, the row and the field that is wrong.
+    """
+    source = str(path)
+    try:
+        with open(path, "rb") as f:
+            doc = tomllib.load(f)
+    except OSError as err:
+        raise DHTableError(f"cannot read file: {err.strerror}", source=source) from None
+    except tomllib.TOMLDecodeError as err:
+        raise DHTableError(f"not valid TOML: {err}", source=source) from None
+
+    convention = Convention(_choice(doc, "convention", [c.value for c in Convention], source))
+    length_scale = LENGTH_UNITS[_choice(doc, "length_unit", list(LENGTH_UNITS), source)]
+    angle_unit = _choice(doc, "angle_unit", list(ANGLE_UNITS), source)
+    raw_rows = doc.get("joints")
+    if not isinstance(raw_rows, list) or not raw_rows:
+        raise DHTableError("no [[joints]] rows", source=source, field="joints")
+    if n_joints is not None and len(raw_rows) != n_joints:
+        raise DHTableError(
+            f"expected {n_joints} [[joints]] rows, found {len(raw_rows)}",
+            source=source,
+            field="joints",
+        )
+
+    rows = []
+    for i, raw in enumerate(raw_rows, start=1):
+        unknown = set(raw) - set(_ROW_FIELDS)
+        if unknown:
+            raise DHTableError(
+                f"unknown field(s) {sorted(unknown)}; allowed: {', '.join(_ROW_FIELDS)}",
+                source=source,
+                row=i,
+                field=sorted(unknown)[0],
+            )
+        for key in _REQUIRED_ROW_FIELDS:
+            if key not in raw:
+                raise DHTableError("missing", source=source, row=i, field=key)
+        values: dict[str, Any] = {"name": str(raw.get("name", f"joint_{i}"))}
+        for key in ("a", "d"):
+            try:
+                values[key] = _number(raw[key], length_scale)
+            except ValueError as err:
+                raise DHTableError(str(err), source=source, row=i, field=key) from None
+        for key, default in (("alpha", None), ("theta_offset", 0.0), ("lower", -math.pi),
+                             ("upper", math.pi)):  # fmt: skip
+            try:
+                values[key] = parse_angle(raw[key], angle_unit) if key in raw else default
+            except ValueError as err:
+                raise DHTableError(str(err), source=source, row=i, field=key) from None
+        try:
+            rows.append(DHRow(**values))
+        except DHTableError as err:
+            raise DHTableError(err.problem, source=source, row=i, field=err.field) from None
+
+    base = _read_transform(doc.get("base", {}), "base", length_scale, angle_unit, source)
+    tool = _read_transform(doc.get("tool", {}), "tool", length_scale, angle_unit, source)
+    try:
+        return DHTable(
+            rows=tuple(rows),
+            convention=convention,
+            name=str(doc.get("name", Path(path).stem)),
+            transform_base_to_world=base,
+            transform_tool_to_flange=tool,
+            source=source,
+            citation=str(doc.get("citation", "")),
+        )
+    except DHTableError as err:
+        raise DHTableError(err.problem, source=source, field=err.field) from None

@@ -1,0 +1,225 @@
+"""The common solver entry: :func:`solve`, the solver registry and :class:`IKResult`.
+
+Every solver has one signature, ``fn(arm, targets, **options) -> RawSolution``, and is
+registered under a name (``"paper"``, ``"analytic"``, ``"dls"``). The registry drives the
+sweeps, the CLI choices and the parametrised tests alike. One success rule holds for every
+solver and is applied here, never by a solver about itself: the Pinocchio FK of the returned
+``q`` reaches the target within ``position_tolerance`` [m] and ``orientation_tolerance``
+[rad], and ``q`` is within the joint limits.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from arm_ik.exceptions import InvalidInputError, UnknownSolverError
+from arm_ik.model import Arm
+from arm_ik.pose import as_poses, orientation_error, position_error
+
+POSITION_TOLERANCE = 1e-5
+"""Default success tolerance on position [m] (the TRAC-IK protocol's)."""
+ORIENTATION_TOLERANCE = 1e-5
+"""Default success tolerance on orientation [rad]."""
+
+STATUS_OK = "ok"
+STATUS_INACCURATE = "inaccurate"
+STATUS_JOINT_LIMITS = "joint_limits"
+STATUS_NO_SOLUTION = "no_solution"
+
+
+def _readonly(arr: NDArray[Any]) -> NDArray[Any]:
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class RawSolution:
+    """What a solver returns before the common success rule is applied.
+
+    Attributes:
+        q: joint angles [rad], shape (N, 7); NaN rows where the solver has no answer.
+        status: ``"ok"`` where the solver believes it solved the target, else a reason,
+            shape (N,).
+        solve_time: time spent per target [s], shape (N,) (batched solvers share it evenly).
+        iterations: iterations per target, shape (N,) (0 for closed forms).
+        details: solver-specific arrays with a leading N axis (e.g. ``swivel``).
+    """
+
+    q: NDArray[np.float64]
+    status: NDArray[np.str_]
+    solve_time: NDArray[np.float64]
+    iterations: NDArray[np.int64]
+    details: Mapping[str, NDArray[Any]] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Result of :func:`solve` for N targets; every array has a leading N axis.
+
+    Attributes:
+        method: the solver's registered name.
+        q: joint angles [rad], shape (N, 7) (NaN where the solver returned nothing).
+        success: the common success rule, shape (N,).
+        status: ``"ok"`` or why not (the solver's reason, ``"inaccurate"``,
+            ``"joint_limits"``), shape (N,).
+        position_error: Pinocchio-FK position error [m], shape (N,) (inf without ``q``).
+        orientation_error: Pinocchio-FK orientation error [rad], shape (N,).
+        solve_time: solver time per target [s], shape (N,).
+        iterations: solver iterations per target, shape (N,).
+        details: solver-specific arrays.
+    """
+
+    method: str
+    q: NDArray[np.float64]
+    success: NDArray[np.bool_]
+    status: NDArray[np.str_]
+    position_error: NDArray[np.float64]
+    orientation_error: NDArray[np.float64]
+    solve_time: NDArray[np.float64]
+    iterations: NDArray[np.int64]
+    details: Mapping[str, NDArray[Any]] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(self.success.shape[0])
+
+    @property
+    def success_rate(self) -> float:
+        """Fraction of targets solved."""
+        return float(np.mean(self.success))
+
+
+class SolverFunction(Protocol):
+    """The signature every registered solver has."""
+
+    def __call__(
+        self, arm: Arm, targets: NDArray[np.float64], **options: Any
+    ) -> RawSolution: ...  # pragma: no cover
+
+
+@dataclass(frozen=True)
+class SolverSpec:
+    """A registered solver: its function and a one-line description."""
+
+    name: str
+    function: SolverFunction
+    description: str
+
+
+SOLVERS: dict[str, SolverSpec] = {}
+"""Registered solvers by name; filled when :mod:`arm_ik` imports the solver modules."""
+
+
+def register_solver(name: str, description: str) -> Callable[[SolverFunction], SolverFunction]:
+    """Decorator registering ``fn`` under ``name`` in :data:`SOLVERS`."""
+
+    def decorate(fn: SolverFunction) -> SolverFunction:
+        SOLVERS[name] = SolverSpec(name, fn, description)
+        return fn
+
+    return decorate
+
+
+def judge(
+    arm: Arm,
+    targets: NDArray[np.float64],
+    q: ArrayLike,
+    solver_status: ArrayLike | None = None,
+    *,
+    position_tolerance: float = POSITION_TOLERANCE,
+    orientation_tolerance: float = ORIENTATION_TOLERANCE,
+) -> tuple[NDArray[np.bool_], NDArray[np.str_], NDArray[np.float64], NDArray[np.float64]]:
+    """Apply the common success rule to configurations ``q`` for ``targets``.
+
+    Args:
+        arm: the arm.
+        targets: target poses, shape (N, 4, 4).
+        q: joint angles [rad], shape (N, 7); NaN rows count as unsolved.
+        solver_status: the solver's own status per target (``"ok"`` or a reason).
+        position_tolerance: [m].
+        orientation_tolerance: [rad].
+
+    Returns:
+        ``(success, status, position_error, orientation_error)``, each of shape (N,).
+    """
+    q_arr = np.asarray(q, dtype=np.float64)
+    n = targets.shape[0]
+    status = np.full(n, STATUS_OK, dtype=object) if solver_status is None else (
+        np.asarray(solver_status, dtype=object).copy())  # fmt: skip
+    has_q = np.isfinite(q_arr).all(axis=1)
+    pos = np.full(n, np.inf)
+    ori = np.full(n, np.inf)
+    in_limits = np.zeros(n, dtype=bool)
+    if has_q.any():
+        reached = arm.fk(q_arr[has_q])
+        pos[has_q] = position_error(targets[has_q], reached)
+        ori[has_q] = orientation_error(targets[has_q], reached)
+        in_limits[has_q] = arm.within_limits(q_arr[has_q])
+    accurate = (pos <= position_tolerance) & (ori <= orientation_tolerance)
+    solver_ok = status == STATUS_OK
+    status[solver_ok & ~has_q] = STATUS_NO_SOLUTION
+    status[solver_ok & has_q & ~in_limits] = STATUS_JOINT_LIMITS
+    status[solver_ok & has_q & in_limits & ~accurate] = STATUS_INACCURATE
+    success = solver_ok & has_q & in_limits & accurate
+    return success, status.astype(str), pos, ori
+
+
+def solve(
+    arm: Arm,
+    targets: ArrayLike,
+    method: str = "analytic",
+    *,
+    position_tolerance: float = POSITION_TOLERANCE,
+    orientation_tolerance: float = ORIENTATION_TOLERANCE,
+    **options: Any,
+) -> IKResult:
+    """Solve IK for N targets with a registered solver and judge it by Pinocchio FK.
+
+    Args:
+        arm: the arm.
+        targets: ``transform_tip_to_root`` poses, shape (4, 4) or (N, 4, 4); a single pose
+            is the batch call with N = 1.
+        method: a name in :data:`SOLVERS`.
+        position_tolerance: success tolerance [m].
+        orientation_tolerance: success tolerance [rad].
+        **options: keyword-only tuning options of the solver.
+
+    Returns:
+        The :class:`IKResult`, always with a leading N axis.
+
+    Raises:
+        UnknownSolverError: ``method`` is not registered.
+        InvalidInputError, InvalidPoseError: bad targets.
+    """
+    if method not in SOLVERS:
+        raise UnknownSolverError(method, list(SOLVERS))
+    for name, tol in (("position_tolerance", position_tolerance),
+                      ("orientation_tolerance", orientation_tolerance)):  # fmt: skip
+        if not (np.isfinite(tol) and tol > 0):
+            raise InvalidInputError(name, "a positive finite tolerance", repr(tol))
+    poses, _ = as_poses(targets)
+    start = time.perf_counter()
+    raw = SOLVERS[method].function(arm, poses, **options)
+    elapsed = time.perf_counter() - start
+    success, status, pos, ori = judge(
+        arm, poses, raw.q, raw.status,
+        position_tolerance=position_tolerance, orientation_tolerance=orientation_tolerance,
+    )  # fmt: skip
+    details = {k: _readonly(np.asarray(v)) for k, v in raw.details.items()}
+    details["wall_time"] = _readonly(np.array(elapsed))
+    return IKResult(
+        method=method,
+        q=_readonly(np.array(raw.q, dtype=np.float64)),
+        success=_readonly(success),
+        status=_readonly(status),
+        position_error=_readonly(pos),
+        orientation_error=_readonly(ori),
+        solve_time=_readonly(np.array(raw.solve_time, dtype=np.float64)),
+        iterations=_readonly(np.array(raw.iterations, dtype=np.int64)),
+        details=details,
+    )
