@@ -170,6 +170,25 @@ class Arm:
             out[i] = pin.updateFramePlacement(model, data, fid).homogeneous
         return out[0] if single else out
 
+    def joint_axes(
+        self, q: ArrayLike | None = None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Joint axes in the root frame at configuration ``q`` (default: zero).
+
+        Returns:
+            ``(points, directions)``, each of shape (7, 3): a point on each joint axis [m]
+            (the joint frame's origin) and the axis' unit direction.
+        """
+        qv = np.zeros(N_JOINTS) if q is None else self.check_q(q)[0][0]
+        pin.computeJointJacobians(self.model, self.data, qv)
+        points = np.array([self.data.oMi[j].translation for j in range(1, N_JOINTS + 1)])
+        frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        directions = np.array([
+            pin.getJointJacobian(self.model, self.data, j, frame)[3:, j - 1]
+            for j in range(1, N_JOINTS + 1)
+        ])
+        return points, directions
+
     def random_q(self, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
         """``n`` configurations drawn uniformly within the joint limits, shape (n, 7)."""
         return rng.uniform(self.lower, self.upper, size=(n, N_JOINTS))
@@ -187,7 +206,12 @@ def _frame_id(model: pin.Model, name: str) -> int:
 def _default_tip(model: pin.Model) -> str:
     parents = set(model.parents[1:])
     leaves = [j for j in range(1, model.njoints) if j not in parents]
-    frames = [f.name for f in model.frames if f.parentJoint in leaves and f.type == pin.BODY]
+    frame_parents = {f.parentFrame for f in model.frames}
+    frames = [
+        f.name
+        for i, f in enumerate(model.frames)
+        if f.parentJoint in leaves and f.type == pin.BODY and i not in frame_parents
+    ]
     if len(frames) != 1:
         raise ArmIKError(
             f"cannot choose the tip frame: the model has {len(frames)} leaf body frames "

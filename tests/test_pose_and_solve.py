@@ -1,0 +1,112 @@
+"""Pose errors, target validation and the common success rule of arm_ik.solve."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from arm_ik import (
+    SOLVERS,
+    Arm,
+    InvalidInputError,
+    InvalidPoseError,
+    RawSolution,
+    UnknownSolverError,
+    register_solver,
+    solve,
+)
+from arm_ik.pose import as_poses, orientation_error, rotation_angle
+
+
+def _random_rotations(rng: np.random.Generator, n: int, angle: float | None = None) -> np.ndarray:
+    axes = rng.normal(size=(n, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    angles = rng.uniform(0, np.pi, n) if angle is None else np.full(n, angle)
+    return np.array([pin.exp3(a * w) for a, w in zip(angles, axes, strict=True)])
+
+
+@pytest.mark.parametrize("angle", [None, 1e-9, 1e-4, np.pi - 1e-7])
+def test_rotation_angle_matches_log3(rng: np.random.Generator, angle: float | None) -> None:
+    rot = _random_rotations(rng, 200, angle)
+    expected = np.array([np.linalg.norm(pin.log3(r)) for r in rot])
+    # relative accuracy: near 0 an arccos of the trace would lose ~8 digits here
+    np.testing.assert_allclose(rotation_angle(rot), expected, rtol=1e-9, atol=1e-15)
+
+
+def test_orientation_error_small_angle_is_accurate() -> None:
+    target = np.eye(4)
+    reached = np.eye(4)
+    reached[:3, :3] = pin.exp3(np.array([0.0, 0.0, 3e-12]))
+    assert orientation_error(target, reached) == pytest.approx(3e-12, rel=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("targets", "error", "match"),
+    [
+        (np.zeros((3, 4)), InvalidInputError, r"\(4, 4\) or \(N, 4, 4\)"),
+        (np.full((2, 4, 4), np.nan), InvalidInputError, "NaN or inf at index 0"),
+        (np.diag([1.0, 1.0, 2.0, 1.0]), InvalidPoseError, "orthonormal"),
+        (np.diag([1.0, 1.0, -1.0, 1.0]), InvalidPoseError, "det"),
+        (np.array([[1.0, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [1, 0, 0, 1]]), InvalidPoseError,
+         "last row"),
+    ],
+)  # fmt: skip
+def test_as_poses_refuses(targets: np.ndarray, error: type, match: str) -> None:
+    with pytest.raises(error, match=match):
+        as_poses(targets)
+
+
+@pytest.fixture
+def oracle() -> str:
+    """A test-only solver returning the q it is told, to exercise the success rule."""
+
+    @register_solver("_oracle", "test solver returning options['q']")
+    def _solve(arm: Arm, targets: np.ndarray, *, q: np.ndarray) -> RawSolution:
+        n = targets.shape[0]
+        return RawSolution(q=np.asarray(q, float), status=np.full(n, "ok"),
+                           solve_time=np.zeros(n), iterations=np.zeros(n, int))  # fmt: skip
+
+    yield "_oracle"
+    del SOLVERS["_oracle"]
+
+
+def test_success_rule(paper_arm: Arm, oracle: str, rng: np.random.Generator) -> None:
+    q = paper_arm.random_q(6, rng)
+    targets = paper_arm.fk(q)
+    answer = q.copy()
+    answer[1, 0] += 1e-4  # inaccurate
+    answer[2, 3] = paper_arm.upper[3] + 1e-3  # outside the elbow limit
+    answer[3] = np.nan  # no answer
+    answer[4, 6] += 2 * np.pi  # same pose, outside the limits
+    res = solve(paper_arm, targets, method=oracle, q=answer)
+    assert res.success.tolist() == [True, False, False, False, False, True]
+    assert res.status.tolist() == ["ok", "inaccurate", "joint_limits", "no_solution",
+                                   "joint_limits", "ok"]  # fmt: skip
+    assert np.isinf(res.position_error[3])
+    assert res.position_error[0] < 1e-14 and res.orientation_error[0] < 1e-14
+    assert res.success_rate == pytest.approx(2 / 6)
+    assert not res.q.flags.writeable
+
+
+def test_tolerance_keyword_tightens(paper_arm: Arm, oracle: str, rng: np.random.Generator) -> None:
+    q = paper_arm.random_q(1, rng)
+    answer = q.copy()
+    answer[0, 0] += 1e-7
+    loose = solve(paper_arm, paper_arm.fk(q), method=oracle, q=answer)
+    tight = solve(paper_arm, paper_arm.fk(q), method=oracle, q=answer, position_tolerance=1e-9,
+                  orientation_tolerance=1e-9)  # fmt: skip
+    assert loose.success[0] and not tight.success[0]
+    with pytest.raises(InvalidInputError, match="position_tolerance"):
+        solve(paper_arm, paper_arm.fk(q), method=oracle, q=answer, position_tolerance=-1)
+
+
+def test_single_pose_is_batch_of_one(paper_arm: Arm, oracle: str) -> None:
+    q = paper_arm.q_mid[None]
+    res = solve(paper_arm, paper_arm.fk(q[0]), method=oracle, q=q)
+    assert len(res) == 1 and res.q.shape == (1, 7)
+
+
+def test_unknown_method(paper_arm: Arm) -> None:
+    with pytest.raises(UnknownSolverError, match="available methods"):
+        solve(paper_arm, np.eye(4), method="magic")
