@@ -64,7 +64,8 @@ def _fk(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``arm-ik``."""
     parser = argparse.ArgumentParser(
-        prog="arm-ik", description="Inverse kinematics of the 7-DOF human arm, checked by Pinocchio."
+        prog="arm-ik",
+        description="Inverse kinematics of the 7-DOF human arm, checked by Pinocchio.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
 

@@ -15,13 +15,13 @@ from __future__ import annotations
 import enum
 import math
 import re
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import tomllib
 from numpy.typing import ArrayLike, NDArray
 
 from arm_ik.exceptions import DHTableError, InvalidInputError

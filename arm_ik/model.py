@@ -54,7 +54,7 @@ def human_urdf_path() -> Path:
         ModelLoadError: example-robot-data is not installed or ships no human.urdf.
     """
     try:
-        from example_robot_data.robots_loader import getModelPath  # type: ignore[import-not-found]
+        from example_robot_data.robots_loader import getModelPath
 
         directory = Path(getModelPath("human_description/robots/human.urdf"))
         return directory / "human_description" / "robots" / "human.urdf"
@@ -107,14 +107,14 @@ class Arm:
     """
 
     name: str
-    model: pin.Model
+    model: pin.Model = field(repr=False)
     joint_names: tuple[str, ...]
     lower: NDArray[np.float64]
     upper: NDArray[np.float64]
     tip_frame: str
     root_frame: str
     source: str
-    dh: DHTable | None = None
+    dh: DHTable | None = field(default=None, repr=False)
     urdf: str = field(default="", repr=False)
     data: pin.Data = field(init=False, repr=False)
     tip_frame_id: int = field(init=False, repr=False)
@@ -150,8 +150,9 @@ class Arm:
     def within_limits(self, q: ArrayLike, tolerance: float = LIMIT_TOLERANCE) -> NDArray[np.bool_]:
         """Whether each configuration is within the joint limits, ``(N, 7)`` → ``(N,)``."""
         arr, single = self.check_q(q)
-        ok = ((arr >= self.lower - tolerance) & (arr <= self.upper + tolerance)).all(axis=1)
-        return ok[0] if single else ok
+        inside = (arr >= self.lower - tolerance) & (arr <= self.upper + tolerance)
+        ok = np.asarray(inside.all(axis=1), dtype=np.bool_)
+        return ok[:1].reshape(()) if single else ok
 
     def fk(self, q: ArrayLike) -> NDArray[np.float64]:
         """Pinocchio FK of the tip frame, ``transform_tip_to_root``.
@@ -183,10 +184,12 @@ class Arm:
         pin.computeJointJacobians(self.model, self.data, qv)
         points = np.array([self.data.oMi[j].translation for j in range(1, N_JOINTS + 1)])
         frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        directions = np.array([
-            pin.getJointJacobian(self.model, self.data, j, frame)[3:, j - 1]
-            for j in range(1, N_JOINTS + 1)
-        ])
+        directions = np.array(
+            [
+                pin.getJointJacobian(self.model, self.data, j, frame)[3:, j - 1]
+                for j in range(1, N_JOINTS + 1)
+            ]
+        )
         return points, directions
 
     def random_q(self, n: int, rng: np.random.Generator) -> NDArray[np.float64]:

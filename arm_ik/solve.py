@@ -97,9 +97,9 @@ class IKResult:
 class SolverFunction(Protocol):
     """The signature every registered solver has."""
 
-    def __call__(
-        self, arm: Arm, targets: NDArray[np.float64], **options: Any
-    ) -> RawSolution: ...  # pragma: no cover
+    def __call__(self, arm: Arm, targets: NDArray[np.float64], **options: Any) -> RawSolution:
+        """Solve IK for validated targets of shape (N, 4, 4)."""
+        ...  # pragma: no cover
 
 
 @dataclass(frozen=True)

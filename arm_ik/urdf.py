@@ -80,7 +80,7 @@ def _segment_visual(vector: NDArray[np.float64]) -> str:
 
 def _link(name: str, next_vector: NDArray[np.float64] | None, radius: float) -> str:
     body = (
-        f'    <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><sphere radius="{radius}"/>'
+        f'    <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><sphere radius="{radius:g}"/>'
         '</geometry><material name="joint"/></visual>\n'
     )
     if next_vector is not None:
@@ -133,7 +133,7 @@ def urdf_from_dh(table: DHTable) -> str:
         parts.append(_link(link_name(i), origins[i][:3, 3], _JOINT_RADIUS))
         parts.append(
             f'  <joint name="{escape(row.name)}" type="revolute">\n'
-            f"    <parent link=\"{link_name(i - 1)}\"/><child link=\"{link_name(i)}\"/>\n"
+            f'    <parent link="{link_name(i - 1)}"/><child link="{link_name(i)}"/>\n'
             f"    {_origin(origins[i - 1])}\n"
             '    <axis xyz="0 0 1"/>\n'
             f'    <limit lower="{_fmt(row.lower)}" upper="{_fmt(row.upper)}" '

@@ -4,7 +4,7 @@
   <material name="joint"><color rgba="0.85 0.35 0.2 1"/></material>
   <material name="segment"><color rgba="0.75 0.75 0.8 1"/></material>
   <link name="base_link">
-    <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><sphere radius="0.034999999999999996"/></geometry><material name="joint"/></visual>
+    <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><sphere radius="0.035"/></geometry><material name="joint"/></visual>
     <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial>
   </link>
   <link name="link_1">

@@ -9,7 +9,7 @@ import pytest
 matplotlib.use("Agg")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
-import arm_ik  # noqa: E402
+import arm_ik
 
 
 @pytest.fixture

@@ -112,7 +112,7 @@ def test_wrong_row_count(tmp_path: Path) -> None:
     text = PAPER_TOML.read_text()
     cut = text.rindex("[[joints]]")
     (tmp_path / "six.toml").write_text(text[:cut])
-    with pytest.raises(DHTableError, match="expected 7 .* found 6"):
+    with pytest.raises(DHTableError, match=r"expected 7 .* found 6"):
         load_dh(tmp_path / "six.toml")
     assert load_dh(tmp_path / "six.toml", n_joints=None).n == 6
 

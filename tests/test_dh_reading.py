@@ -12,7 +12,7 @@ from arm_ik import Convention, arm_from_dh, load_dh
 from arm_ik.model import models_dir
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
-from dh_reading import reading_report  # noqa: E402
+from dh_reading import reading_report
 
 GEOMETRY = 1e-12  # [m]
 

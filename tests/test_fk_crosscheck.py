@@ -58,8 +58,13 @@ _angle = st.floats(-math.pi, math.pi, allow_nan=False)
 def dh_tables(draw: st.DrawFn, convention: Convention) -> DHTable:
     rows = tuple(
         # Odd rows get a negative twist so every table exercises α < 0.
-        DHRow(a=draw(_length), alpha=-abs(draw(_angle)) if i % 2 else draw(_angle),
-              d=draw(_length), theta_offset=draw(_angle), name=f"j{i}")  # fmt: skip
+        DHRow(
+            a=draw(_length),
+            alpha=-abs(draw(_angle)) if i % 2 else draw(_angle),
+            d=draw(_length),
+            theta_offset=draw(_angle),
+            name=f"j{i}",
+        )
         for i in range(1, 8)
     )
     base = transform_from_xyz_rpy([draw(_length) for _ in range(3)],
@@ -71,7 +76,9 @@ def dh_tables(draw: st.DrawFn, convention: Convention) -> DHTable:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("convention", list(Convention))
-@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(data=st.data())
 def test_random_tables_three_way(
     convention: Convention, data: st.DataObject, tmp_path: Path

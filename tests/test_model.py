@@ -56,11 +56,11 @@ def test_root_is_honoured(paper_arm: Arm, rng: np.random.Generator) -> None:
     """With root = link_1 the chain has 6 joints: refused, listing them."""
     with pytest.raises(InvalidChainError, match="6 joints") as info:
         load_arm(models_dir() / "paper_arm.urdf", root="link_1", tip="tool")
-    assert [n for n, _ in info.value.joints][0] == "shoulder_2"
+    assert next(n for n, _ in info.value.joints) == "shoulder_2"
 
 
 def test_unknown_frames_list_what_exists() -> None:
-    with pytest.raises(UnknownFrameError, match="available frames: .*tool") as info:
+    with pytest.raises(UnknownFrameError, match=r"available frames: .*tool") as info:
         load_arm(models_dir() / "paper_arm.urdf", tip="hand")
     assert "link_3" in info.value.available
     with pytest.raises(UnknownFrameError, match="unknown frame 'torso'"):
