@@ -57,9 +57,11 @@ def human_urdf_path() -> Path:
         from example_robot_data.robots_loader import getModelPath
 
         directory = Path(getModelPath("human_description/robots/human.urdf"))
-        return directory / "human_description" / "robots" / "human.urdf"
-    except ImportError:
-        pass
+        path = directory / "human_description" / "robots" / "human.urdf"
+        if path.is_file():
+            return path
+    except (ImportError, OSError):
+        pass  # no loader, or a loader that cannot find the file: try the file list
     try:
         dist = importlib.metadata.distribution("example-robot-data")
     except importlib.metadata.PackageNotFoundError:
@@ -261,7 +263,7 @@ def _reduce_to_chain(model: pin.Model, root: str | None, tip: str | None) -> tup
     world_to_root = data.oMf[reduced.getFrameId(root_name)].inverse()
     # Re-root: express every placement attached to the universe in the root frame.
     reduced.jointPlacements[1] = world_to_root * reduced.jointPlacements[1]
-    for f in reduced.frames:
+    for f in list(reduced.frames)[1:]:  # frame 0 is the universe itself: it stays the identity
         if f.parentJoint == 0:
             f.placement = world_to_root * f.placement
     return reduced, tip_name
@@ -327,6 +329,11 @@ def load_arm(spec: str | Path, *, root: str | None = None, tip: str | None = Non
         DHTableError, ModelLoadError, UnknownFrameError, InvalidChainError: the file is bad.
     """
     key = str(spec)
+    if key in BUILTIN_MODELS and (root is not None or tip is not None):
+        raise ArmIKError(
+            f"root/tip apply to URDF files; the built-in model '{key}' has a fixed chain "
+            "(pass the URDF path instead, e.g. arm_ik.model.human_urdf_path())"
+        )
     if key == "paper":
         return arm_from_dh(load_dh(models_dir() / "paper_arm.toml"), name="paper")
     if key in BUILTIN_MODELS:

@@ -22,4 +22,4 @@ def test_snippets_run(path: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatc
     namespace: dict[str, object] = {"__name__": "__doc_snippet__"}
     for i, block in enumerate(_BLOCK.findall(path.read_text()), start=1):
         code = compile(block, f"{path.name}[snippet {i}]", "exec")
-        exec(code, namespace)  # noqa: S102
+        exec(code, namespace)

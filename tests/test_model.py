@@ -11,6 +11,7 @@ from tolerances import FK_AGREEMENT
 
 from arm_ik import (
     Arm,
+    ArmIKError,
     Convention,
     DHRow,
     DHTable,
@@ -102,3 +103,17 @@ def test_joint_axes_paper(paper_arm: Arm) -> None:
     np.testing.assert_allclose(np.linalg.norm(points[3]), 0.20, atol=1e-15)
     np.testing.assert_allclose(np.linalg.norm(points[4] - points[3]), 0.25, atol=1e-15)
     np.testing.assert_allclose(np.linalg.norm(directions, axis=1), 1, atol=1e-15)
+
+
+def test_builtin_refuses_root_and_tip() -> None:
+    with pytest.raises(ArmIKError, match="fixed chain"):
+        load_arm("human-left", root="middle_thorax")
+    with pytest.raises(ArmIKError, match="fixed chain"):
+        load_arm("paper", tip="tool")
+
+
+def test_reroot_leaves_universe_at_identity() -> None:
+    arm = load_arm("human-left")
+    np.testing.assert_array_equal(arm.model.frames[0].placement.homogeneous, np.eye(4))
+    root = arm.model.frames[arm.model.getFrameId("left_clavicle")].placement
+    np.testing.assert_allclose(root.homogeneous, np.eye(4), atol=1e-15)
