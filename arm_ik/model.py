@@ -79,15 +79,16 @@ class _Builtin:
     description: str
     root: str | None
     tip: str | None
+    dh_file: str  # in models/; for the human arms, a DH table with q_dh = q_urdf
 
 
 BUILTIN_MODELS: dict[str, _Builtin] = {
     "paper": _Builtin("Table 1 of Al-Faiz & Al-Mashhadany (2010), models/paper_arm.toml",
-                      None, None),
+                      None, None, "paper_arm.toml"),
     "human-left": _Builtin("left arm of example-robot-data's human.urdf, rooted at the clavicle",
-                           "left_clavicle", "left_hand"),
+                           "left_clavicle", "left_hand", "human_left_arm.toml"),
     "human-right": _Builtin("right arm of example-robot-data's human.urdf, rooted at the clavicle",
-                            "right_clavicle", "right_hand"),
+                            "right_clavicle", "right_hand", "human_right_arm.toml"),
 }  # fmt: skip
 
 
@@ -339,8 +340,11 @@ def load_arm(spec: str | Path, *, root: str | None = None, tip: str | None = Non
     if key in BUILTIN_MODELS:
         builtin = BUILTIN_MODELS[key]
         path = human_urdf_path()
+        # The arm is the URDF's; its DH table (checked against it to 1e-12 in the tests,
+        # docs/human_arm.md) lets DH-based solvers such as the paper's run on it too.
         return arm_from_urdf_text(path.read_text(), name=key, source=str(path),
-                                  root=builtin.root, tip=builtin.tip)  # fmt: skip
+                                  root=builtin.root, tip=builtin.tip,
+                                  dh=load_dh(models_dir() / builtin.dh_file))  # fmt: skip
     path = Path(spec)
     if not path.is_file():
         raise UnknownModelError(key, list(BUILTIN_MODELS))

@@ -70,7 +70,7 @@ def test_arm_loads(side: str, arm: Arm) -> None:
                      "JointModelRevoluteUnaligned"}, f"{side=} {kinds=}"  # fmt: skip
     assert arm.root_frame == f"{side}_clavicle", f"{side=}"
     assert arm.tip_frame == f"{side}_hand", f"{side=}"
-    assert arm.dh is None, f"{side=}"
+    assert arm.dh is not None and arm.dh.n == 7, f"{side=}"
 
 
 def test_joints_match_yourdfpy(side: str, arm: Arm, urdf_doc: yourdfpy.URDF) -> None:
@@ -209,3 +209,11 @@ def test_chain_not_seven_joints(urdf_path: Path, root: str, n_joints: int, first
 def test_root_not_an_ancestor(urdf_path: Path) -> None:
     with pytest.raises(ArmIKError, match="not an ancestor"):
         load_arm(urdf_path, root="right_clavicle", tip="left_hand")
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_builtin_human_arm_carries_its_dh_table(side: str) -> None:
+    arm = load_arm(f"human-{side}")
+    assert arm.dh is not None and arm.dh.name.startswith("human")
+    q = np.random.default_rng(5).uniform(arm.lower, arm.upper, (1000, 7))
+    assert np.abs(arm.dh.fk(q) - arm.fk(q)).max() < 1e-12
