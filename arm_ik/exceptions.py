@@ -144,3 +144,21 @@ class UnknownModelError(ArmIKError):
             f"unknown model '{spec}': not a built-in model ({', '.join(self.builtin)}) "
             "and not an existing .toml DH file or .urdf file"
         )
+
+
+class UnsupportedArmError(ArmIKError):
+    """A solver cannot handle this arm (no DH table, or a table not of the shape it assumes).
+
+    Attributes:
+        solver: the solver's registered name.
+        problem: what about the arm the solver cannot handle.
+    """
+
+    def __init__(self, solver: str, problem: str) -> None:
+        self.solver = solver
+        self.problem = problem
+        super().__init__(f"solver '{solver}' cannot handle this arm: {problem}")
+
+
+class SweepError(ArmIKError):
+    """A workspace sweep cannot run or resume (unwritable output, mismatched settings, ...)."""

@@ -1,1 +1,450 @@
-"""Placeholder: implemented in its own issue."""
+"""The IK algorithm of Al-Faiz & Al-Mashhadany (2010), steps one to five, as printed.
+
+This module reproduces the paper's "Proposed Algorithm of Analytical Solution" and the
+closed forms of its case study *exactly as printed*, errors included, so that its failures are
+the paper's and not ours (``docs/errata.md`` lists them, each with a test). It is vectorised
+over N targets and registered as ``arm_ik.solve(arm, targets, method="paper")``; the common
+entry then judges every answer by Pinocchio FK.
+
+Reading choices where the text is ambiguous (each repeated where it is used):
+
+* ``tan⁻¹(y/x)`` is the one-argument arctangent (MATLAB ``atan``), range (−π/2, π/2): the
+  paper writes the inverse tangent of a single quotient and simulates in MATLAB, whose
+  ``atan2`` takes two arguments the text never shows.
+* Lengths are the arm's own (metres for the built-in paper arm; the paper prints cm).
+
+Where the printed algorithm has no answer for a target, ``q`` holds its partial result with
+zeros in the undefined places (never NaN) and the status names the step that failed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from arm_ik.dh import Convention, DHTable, transform_from_xyz_rpy
+from arm_ik.exceptions import InvalidInputError, UnknownSolverError, UnsupportedArmError
+from arm_ik.model import Arm
+from arm_ik.pose import as_poses
+from arm_ik.solve import (
+    ORIENTATION_TOLERANCE,
+    POSITION_TOLERANCE,
+    SOLVERS,
+    STATUS_OK,
+    RawSolution,
+    register_solver,
+    solve,
+)
+
+ELBOW_RANGE = (math.radians(15.0), math.radians(160.0))
+"""The paper's elbow range ``15° < θ4 < 160°`` (Step two) [rad]."""
+STRUCTURE_TOLERANCE = 1e-5
+"""Default tolerance [m] of the Step-four check ``|A1 A2 A3 A4 [0 0 0 1]ᵀ − t_g|``."""
+SHAPE_TOLERANCE = 1e-9
+"""Tolerance on DH parameters when checking that a table has Table 1's shape."""
+TABLE1_TWISTS = (math.pi / 2, math.pi / 2, -math.pi / 2, math.pi / 2,
+                 -math.pi / 2, math.pi / 2, -math.pi / 2)  # fmt: skip
+"""The link twists α1..α7 of Table 1 [rad]; the printed closed forms assume them."""
+
+STATUS_TOO_FAR = "too_far"
+STATUS_TOO_CLOSE = "too_close"
+STATUS_ELBOW_RANGE = "elbow_range"
+STATUS_Q1_UNDEFINED = "q1_undefined"
+STATUS_Q3_UNDEFINED = "q3_undefined"
+STATUS_STRUCTURE = "structure_check_failed"
+STATUS_WRIST_UNDEFINED = "wrist_undefined"
+FALLBACK_STATUSES = (STATUS_Q1_UNDEFINED, STATUS_Q3_UNDEFINED, STATUS_STRUCTURE)
+"""Statuses meaning "eq. (8) has no solution", which Step four sends to another IK method."""
+
+
+def link_lengths(table: DHTable | None) -> tuple[float, float]:
+    """Check that a DH table has Table 1's shape and return ``(L_a, L_b) = (a3, a4)`` [m].
+
+    The shape: 7 rows, every ``d`` and ``θ`` offset zero, ``a = (0, 0, a3, a4, 0, 0, 0)`` with
+    ``a3, a4 > 0``, Table 1's twists, no base or tool transform (the shoulder is at the world
+    origin and the wrist *is* the end effector, as the paper assumes in eq. (8)).
+
+    Raises:
+        UnsupportedArmError: no table, or a table of another shape.
+    """
+    if table is None:
+        raise UnsupportedArmError("paper", "it has no DH table (build it from a DH .toml file)")
+    if table.n != 7:
+        raise UnsupportedArmError("paper", f"its DH table has {table.n} rows, not 7")
+    a = np.array([r.a for r in table.rows])
+    other = np.abs([[r.d, r.theta_offset] for r in table.rows]).max()
+    twist = np.abs(np.array([r.alpha for r in table.rows]) - TABLE1_TWISTS).max()
+    problems = []
+    if np.abs(a[[0, 1, 4, 5, 6]]).max() > SHAPE_TOLERANCE or min(a[2], a[3]) <= 0:
+        problems.append(f"a = {np.round(a, 6).tolist()} is not (0, 0, a3 > 0, a4 > 0, 0, 0, 0)")
+    if other > SHAPE_TOLERANCE:
+        problems.append("some d or theta_offset is not zero")
+    if twist > SHAPE_TOLERANCE:
+        problems.append("its twists are not Table 1's (pi/2, pi/2, -pi/2, pi/2, ...)")
+    for name in ("transform_base_to_world", "transform_tool_to_flange"):
+        if np.abs(getattr(table, name) - np.eye(4)).max() > SHAPE_TOLERANCE:
+            problems.append(f"{name} is not the identity")
+    if problems:
+        raise UnsupportedArmError("paper", "not Table 1's shape: " + "; ".join(problems))
+    return float(a[2]), float(a[3])
+
+
+def modified_reading(table: DHTable) -> DHTable:
+    """The same rows read in the modified (Craig) convention, ``A_i = Rx(α) Tx(a) Rz(θ)``."""
+    return dataclasses.replace(
+        table, convention=Convention.MODIFIED, name=f"{table.name}_modified", source=None
+    )
+
+
+def elbow_angle(
+    lt: NDArray[np.float64], la: float, lb: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    r"""Step two: the elbow angle θ4 from eq. (7) and the branch the text takes.
+
+    .. math::  q_4 = \cos^{-1}\frac{L_a^2 + L_b^2 - L_t^2}{2 L_a L_b} \quad (7)
+
+    "will be taken the first value of θ4 (i.e. θ4 = π − cos…)": θ4 = π − cos⁻¹(…).
+
+    Args:
+        lt: ``L_t = |t_g|`` [m] (eq. (6)), shape (N,).
+        la: upper-arm length ``a3`` [m].
+        lb: forearm length ``a4`` [m].
+
+    Returns:
+        ``(theta4, cosine)``: θ4 [rad] (0 where ``|cosine| > 1``) and the argument of cos⁻¹.
+    """
+    cosine = (la**2 + lb**2 - lt**2) / (2.0 * la * lb)
+    defined = np.abs(cosine) <= 1.0
+    theta4 = np.where(defined, np.pi - np.arccos(np.clip(cosine, -1.0, 1.0)), 0.0)
+    return theta4, cosine
+
+
+def shoulder_angles(
+    t: NDArray[np.float64], la: float, lb: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    r"""Step three: θ1, θ2, θ3 from the closed forms printed after eq. (8).
+
+    .. math::
+        q_1 = \tan^{-1}(t_{gz} / t_{gx}), \qquad
+        q_3 = \cos^{-1}\Big(\tan q_1 \cdot
+              \frac{a_3 t_{gz} - a_3 t_{gx}}{a_4 t_{gx} - a_4 t_{gz}}\Big)
+
+    ``tan⁻¹`` is the one-argument ``atan`` (the text writes the arctangent of one quotient).
+    ``q3`` is computed literally as printed (algebraically ``−tan(q1) a3/a4``). ``q2`` is
+    printed only as a garbled fragment (``tan⁻¹(… a4 cos(θ3) … a3 t_gy)``, which
+    leaked into the last row of the printed G), so it is read from the first two printed
+    equations after eq. (8): with ``k = a4 c3 + a3`` they give ``s2 k`` and ``c2 k``, and q2 is
+    the angle of that vector (the least-squares q2 of both equations; ``atan2`` keeps the
+    quadrant the fragment's ``tan⁻¹`` cannot be read for). ``c1 > 0`` under the ``atan`` q1.
+
+    .. math::
+        t_{gx} = -c_1 (s_2 k + a_4 s_3), \quad t_{gy} = -c_2 k
+        \;\Rightarrow\; q_2 = \operatorname{atan2}\big(-\sigma (t_{gx}/c_1 + a_4 s_3),
+        -\sigma t_{gy}\big), \ \sigma = \operatorname{sign} k.
+
+    Args:
+        t: wrist (end-effector) positions ``t_g`` [m], shape (N, 3).
+        la: ``a3`` [m].
+        lb: ``a4`` [m].
+
+    Returns:
+        ``(q1, q2, q3)`` [rad], NaN where a printed formula is undefined (0/0, |cos| > 1).
+    """
+    tx, ty, tz = t[:, 0], t[:, 1], t[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q1 = np.arctan(tz / tx)
+        q3 = np.arccos(np.tan(q1) * (la * tz - la * tx) / (lb * tx - lb * tz))
+        c1, s3 = np.cos(q1), np.sin(q3)
+        sigma = np.sign(lb * np.cos(q3) + la)
+        q2 = np.arctan2(-(tx / c1 + lb * s3) * sigma, -ty * sigma)
+    return q1, q2, q3
+
+
+def wrist_rotation(
+    rotation_4_to_root: NDArray[np.float64], rotation_g: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Step five, eq. (11): ``R_w = R4ᵀ R3ᵀ R2ᵀ R1ᵀ R_g`` (the paper's ``'`` is a transpose).
+
+    Args:
+        rotation_4_to_root: ``R1 R2 R3 R4`` [-], shape (N, 3, 3).
+        rotation_g: target rotations ``R_g``, shape (N, 3, 3).
+
+    Returns:
+        ``R_w``, shape (N, 3, 3); by eq. (10) it should equal ``R5 R6 R7``.
+    """
+    return np.einsum("nji,njk->nik", rotation_4_to_root, rotation_g)
+
+
+def wrist_angles(
+    rw: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    r"""Step five: θ5, θ6, θ7 from ``R_w`` by the three formulas printed in the case study.
+
+    .. math::
+        q_5 = \tan^{-1}\frac{-R_w(3,3)}{R_w(1,3)}, \quad
+        q_7 = \tan^{-1}\frac{R_w(2,2)}{-R_w(2,1)}, \quad
+        q_6 = \tan^{-1}\frac{R_w(2,3)}{-R_w(3,3) / \sin q_5}
+
+    Indices are the paper's (1-based); ``tan⁻¹`` is the one-argument ``atan``.
+
+    Args:
+        rw: ``R_w`` of eq. (11), shape (N, 3, 3).
+
+    Returns:
+        ``(q5, q6, q7)`` [rad], NaN where a quotient is 0/0.
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q5 = np.arctan(-rw[:, 2, 2] / rw[:, 0, 2])
+        q7 = np.arctan(rw[:, 1, 1] / -rw[:, 1, 0])
+        q6 = np.arctan(rw[:, 1, 2] / (-rw[:, 2, 2] / np.sin(q5)))
+    return q5, q6, q7
+
+
+@dataclasses.dataclass(frozen=True)
+class PaperSteps:
+    """Every intermediate quantity of the printed algorithm for N targets.
+
+    Attributes:
+        q: θ1..θ7 [rad], shape (N, 7), zeros where a formula is undefined (never NaN).
+        status: ``"ok"`` or the first step that failed, shape (N,).
+        link_lengths: ``(L_a, L_b)`` [m].
+        lt: ``L_t`` of eq. (6) [m], shape (N,).
+        elbow_cosine: the argument of cos⁻¹ in eq. (7), shape (N,).
+        wrist_position: ``A1 A2 A3 A4 [0 0 0 1]ᵀ`` at the computed angles [m], shape (N, 3).
+        structure_error: ``|wrist_position − t_g|`` of Step four [m], shape (N,).
+        rw: ``R_w`` of eq. (11), shape (N, 3, 3).
+    """
+
+    q: NDArray[np.float64]
+    status: NDArray[np.str_]
+    link_lengths: tuple[float, float]
+    lt: NDArray[np.float64]
+    elbow_cosine: NDArray[np.float64]
+    wrist_position: NDArray[np.float64]
+    structure_error: NDArray[np.float64]
+    rw: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        for name in ("q", "status", "lt", "elbow_cosine", "wrist_position", "structure_error",
+                     "rw"):  # fmt: skip
+            getattr(self, name).setflags(write=False)
+
+
+def printed_algorithm(
+    table: DHTable | None,
+    targets: NDArray[np.float64],
+    *,
+    structure_tolerance: float = STRUCTURE_TOLERANCE,
+    elbow_range: tuple[float, float] = ELBOW_RANGE,
+) -> PaperSteps:
+    """Run steps one to five of the paper on N targets (no fallback).
+
+    Args:
+        table: the arm's DH table (Table 1's shape, see :func:`link_lengths`).
+        targets: validated target poses ``G`` (eq. (5)), shape (N, 4, 4) [m].
+        structure_tolerance: Step-four tolerance [m].
+        elbow_range: open interval allowed for θ4 [rad] (Step two).
+
+    Returns:
+        The :class:`PaperSteps`.
+
+    Raises:
+        UnsupportedArmError: the table is missing or not of Table 1's shape.
+    """
+    la, lb = link_lengths(table)
+    assert table is not None  # for mypy; link_lengths raised otherwise
+    n = targets.shape[0]
+    t, rg = targets[:, :3, 3], targets[:, :3, :3]
+    status = np.full(n, STATUS_OK, dtype=object)
+
+    def fail(mask: NDArray[np.bool_], reason: str) -> None:
+        status[mask & (status == STATUS_OK)] = reason
+
+    lt = np.linalg.norm(t, axis=1)  # Step one, eq. (6)
+    theta4, cosine = elbow_angle(lt, la, lb)  # Step two, eq. (7)
+    fail(cosine < -1.0, STATUS_TOO_FAR)
+    fail(cosine > 1.0, STATUS_TOO_CLOSE)
+    fail((theta4 <= elbow_range[0]) | (theta4 >= elbow_range[1]), STATUS_ELBOW_RANGE)
+    q1, q2, q3 = shoulder_angles(t, la, lb)  # Step three
+    fail(np.isnan(q1), STATUS_Q1_UNDEFINED)
+    fail(np.isnan(q3) | np.isnan(q2), STATUS_Q3_UNDEFINED)
+    q = np.zeros((n, 7))
+    q[:, 0], q[:, 1], q[:, 2], q[:, 3] = q1, q2, q3, theta4
+    q = np.nan_to_num(q, nan=0.0)
+    frame4 = table.fk(q, all_frames=True)[:, 3]  # A1 A2 A3 A4, eq. (8)
+    wrist = frame4[:, :3, 3]
+    structure_error = np.linalg.norm(wrist - t, axis=1)  # Step four
+    fail(structure_error > structure_tolerance, STATUS_STRUCTURE)
+    rw = wrist_rotation(frame4[:, :3, :3], rg)  # Step five, eq. (11)
+    q5, q6, q7 = wrist_angles(rw)
+    fail(np.isnan(q5) | np.isnan(q6) | np.isnan(q7), STATUS_WRIST_UNDEFINED)
+    q[:, 4], q[:, 5], q[:, 6] = q5, q6, q7
+    q = np.nan_to_num(q, nan=0.0)
+    return PaperSteps(q, status.astype(str), (la, lb), lt, cosine, wrist, structure_error, rw)
+
+
+@register_solver("paper", "Al-Faiz & Al-Mashhadany (2010), steps one to five as printed")
+def solve_paper(
+    arm: Arm,
+    targets: NDArray[np.float64],
+    *,
+    structure_tolerance: float = STRUCTURE_TOLERANCE,
+    elbow_range: tuple[float, float] = ELBOW_RANGE,
+    fallback: str | None = None,
+    fallback_options: Mapping[str, Any] | None = None,
+) -> RawSolution:
+    """The printed algorithm as a registered solver (``method="paper"``).
+
+    Args:
+        arm: an arm built from a DH table of Table 1's shape.
+        targets: validated poses, shape (N, 4, 4).
+        structure_tolerance: Step-four tolerance [m].
+        elbow_range: open interval allowed for θ4 [rad].
+        fallback: ``None`` (report Step-four failures) or a registered solver name
+            (``"dls"``) that receives the targets whose eq. (8) has no solution, as Step four
+            says ("solved by using any other method for IK solution").
+        fallback_options: keyword options for the fallback solver.
+
+    Returns:
+        The raw solution; ``details`` holds ``paper_status``, ``structure_error`` [m],
+        ``elbow_cosine``, ``lt`` [m] and ``fallback`` (bool, which targets went to it).
+
+    Raises:
+        UnsupportedArmError: the arm has no DH table of Table 1's shape.
+        UnknownSolverError: ``fallback`` names no registered solver.
+    """
+    if fallback is not None and fallback not in SOLVERS:
+        raise UnknownSolverError(fallback, list(SOLVERS))
+    start = time.perf_counter()
+    steps = printed_algorithm(arm.dh, targets, structure_tolerance=structure_tolerance,
+                              elbow_range=elbow_range)  # fmt: skip
+    n = targets.shape[0]
+    q, status = steps.q.copy(), steps.status.astype(object)
+    solve_time = np.full(n, (time.perf_counter() - start) / n)
+    iterations = np.zeros(n, dtype=np.int64)
+    sent = np.isin(steps.status, FALLBACK_STATUSES) & (fallback is not None)
+    if fallback is not None and sent.any():
+        subset = np.ascontiguousarray(targets[sent])
+        subset.setflags(write=False)
+        raw = SOLVERS[fallback].function(arm, subset, **dict(fallback_options or {}))
+        got = np.asarray(raw.q, dtype=np.float64)
+        finite = np.isfinite(got).all(axis=1)
+        q[np.flatnonzero(sent)[finite]] = got[finite]
+        status[sent] = np.asarray(raw.status, dtype=object)
+        solve_time[sent] += np.asarray(raw.solve_time, dtype=np.float64)
+        iterations[sent] = np.asarray(raw.iterations, dtype=np.int64)
+    details = {"paper_status": steps.status, "structure_error": steps.structure_error,
+               "elbow_cosine": steps.elbow_cosine, "lt": steps.lt, "fallback": sent}  # fmt: skip
+    return RawSolution(q, status.astype(str), solve_time, iterations, details)
+
+
+@dataclasses.dataclass(frozen=True)
+class PaperPose:
+    """The printed algorithm on one target, judged by Pinocchio FK.
+
+    Attributes:
+        q: θ1..θ7 [rad], shape (7,).
+        success: the common success rule of :func:`arm_ik.solve`.
+        status: ``"ok"`` or why not.
+        position_error: Pinocchio-FK position error [m].
+        orientation_error: Pinocchio-FK orientation error [rad].
+        steps: the intermediate quantities (arrays with N = 1).
+    """
+
+    q: NDArray[np.float64]
+    success: bool
+    status: str
+    position_error: float
+    orientation_error: float
+    steps: PaperSteps
+
+
+def paper_ik(
+    arm: Arm,
+    target: ArrayLike,
+    *,
+    structure_tolerance: float = STRUCTURE_TOLERANCE,
+    elbow_range: tuple[float, float] = ELBOW_RANGE,
+    position_tolerance: float = POSITION_TOLERANCE,
+    orientation_tolerance: float = ORIENTATION_TOLERANCE,
+    fallback: str | None = None,
+) -> PaperPose:
+    """Single-pose entry: the batch solver with N = 1, plus every intermediate quantity.
+
+    Args:
+        arm: an arm built from a DH table of Table 1's shape.
+        target: the pose ``G`` (eq. (5)) [m], shape (4, 4).
+        structure_tolerance: Step-four tolerance [m].
+        elbow_range: open interval allowed for θ4 [rad].
+        position_tolerance: success tolerance [m].
+        orientation_tolerance: success tolerance [rad].
+        fallback: see :func:`solve_paper`.
+
+    Returns:
+        The :class:`PaperPose`.
+
+    Raises:
+        InvalidInputError, InvalidPoseError: ``target`` is not one valid pose.
+        UnsupportedArmError: the arm has no DH table of Table 1's shape.
+    """
+    poses, single = as_poses(target, "target")
+    if not single:
+        raise InvalidInputError("target", "one pose of shape (4, 4)", f"shape {poses.shape}")
+    opts = {"structure_tolerance": structure_tolerance, "elbow_range": elbow_range}
+    result = solve(arm, poses, "paper", position_tolerance=position_tolerance,
+                   orientation_tolerance=orientation_tolerance,
+                   fallback=fallback, **opts)  # fmt: skip
+    steps = printed_algorithm(arm.dh, poses, structure_tolerance=structure_tolerance,
+                              elbow_range=elbow_range)  # fmt: skip
+    return PaperPose(
+        q=result.q[0],
+        success=bool(result.success[0]),
+        status=str(result.status[0]),
+        position_error=float(result.position_error[0]),
+        orientation_error=float(result.orientation_error[0]),
+        steps=steps,
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class CaseStudy:
+    """The numbers printed in the paper's case study (lengths in cm, as printed).
+
+    Attributes:
+        position_cm: target position ``t_g`` [cm].
+        rpy: the orientation "(π, π/2, π/4)" read as URDF roll, pitch, yaw [rad],
+            ``R = Rz(yaw) Ry(pitch) Rx(roll)``: the reading that reproduces ``rotation_g``.
+        rotation_g: the rotation part of the printed matrix ``G_end-effector``.
+        lt_cm: the printed ``L_t`` [cm].
+        theta: the published θ1..θ7 [rad].
+        rw: the printed numeric ``R_w`` (eq. (11)).
+        fk_position_cm: the printed FK position of the published angles [cm].
+        fk_error_cm: the printed position errors ``[e_tgx, e_tgy, e_tgz]`` [cm].
+    """
+
+    position_cm: tuple[float, float, float] = (29.71, 13.45, 23.09)
+    rpy: tuple[float, float, float] = (math.pi, math.pi / 2, math.pi / 4)
+    rotation_g: tuple[tuple[float, ...], ...] = ((0.0, 0.7071, -0.7071),
+                                                 (0.0, -0.7071, -0.7071),
+                                                 (-1.0, 0.0, 0.0))  # fmt: skip
+    lt_cm: float = 39.95
+    theta: tuple[float, ...] = (0.7854, -0.6155, 0.4243, 1.5728, 0.4708, 0.904, 0.4146)
+    rw: tuple[tuple[float, ...], ...] = ((0.5785, 0.0015, 0.8157),
+                                         (0.5661, 0.7192, -0.4028),
+                                         (-0.5873, 0.6947, -0.4152))  # fmt: skip
+    fk_position_cm: tuple[float, float, float] = (29.712, 13.452, 23.094)
+    fk_error_cm: tuple[float, float, float] = (2.4e-3, 2e-4, 4e-4)
+
+    def target(self) -> NDArray[np.float64]:
+        """The case-study target ``G`` in metres, shape (4, 4)."""
+        return transform_from_xyz_rpy([x / 100.0 for x in self.position_cm], self.rpy)
+
+
+CASE_STUDY = CaseStudy()
+"""The paper's case study."""

@@ -13,7 +13,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -94,12 +94,8 @@ class IKResult:
         return float(np.mean(self.success))
 
 
-class SolverFunction(Protocol):
-    """The signature every registered solver has."""
-
-    def __call__(self, arm: Arm, targets: NDArray[np.float64], **options: Any) -> RawSolution:
-        """Solve IK for validated targets of shape (N, 4, 4)."""
-        ...  # pragma: no cover
+SolverFunction = Callable[..., RawSolution]
+"""A solver: ``fn(arm, targets (N, 4, 4), **keyword_only_options) -> RawSolution``."""
 
 
 @dataclass(frozen=True)
