@@ -13,8 +13,16 @@ Reading choices where the text is ambiguous (each repeated where it is used):
   ``atan2`` takes two arguments the text never shows.
 * Lengths are the arm's own (metres for the built-in paper arm; the paper prints cm).
 
+The printed formulas are written for Table 1. They run unchanged on any arm of the same
+*structure* (:class:`PaperGeometry`: Table 1's twists, a spherical shoulder at DH frame 0, the
+wrist centre fixed in frame 4, a straight arm at θ = 0 bending about z3), such as the human
+arms of ``docs/human_arm.md``: targets are first expressed in DH frame 0
+(``G0 = base⁻¹ G tool⁻¹``), ``a3, a4`` become ``L_a = |E|, L_b = |W − E|``, the formulas give
+DH angles θ and the joint angles are ``q = θ − θ_offset``. For Table 1 nothing changes.
+
 Where the printed algorithm has no answer for a target, ``q`` holds its partial result with
-zeros in the undefined places (never NaN) and the status names the step that failed.
+DH angle θ = 0 in the undefined places (``q = 0`` for Table 1, never NaN) and the status names
+the step that failed.
 """
 
 from __future__ import annotations
@@ -46,8 +54,11 @@ ELBOW_RANGE = (math.radians(15.0), math.radians(160.0))
 """The paper's elbow range ``15° < θ4 < 160°`` (Step two) [rad]."""
 STRUCTURE_TOLERANCE = 1e-5
 """Default tolerance [m] of the Step-four check ``|A1 A2 A3 A4 [0 0 0 1]ᵀ − t_g|``."""
-SHAPE_TOLERANCE = 1e-9
-"""Tolerance on DH parameters when checking that a table has Table 1's shape."""
+GEOMETRY_TOLERANCE = 1e-9
+"""Tolerance [m, or rad for unit vectors] of the structure checks of :func:`paper_geometry`."""
+LAW_OF_COSINES_SAMPLES = 16
+LAW_OF_COSINES_SEED = 2010
+"""Configurations (fixed seed) on which :attr:`PaperGeometry.law_of_cosines_holds` is tested."""
 TABLE1_TWISTS = (math.pi / 2, math.pi / 2, -math.pi / 2, math.pi / 2,
                  -math.pi / 2, math.pi / 2, -math.pi / 2)  # fmt: skip
 """The link twists α1..α7 of Table 1 [rad]; the printed closed forms assume them."""
@@ -59,40 +70,139 @@ STATUS_Q1_UNDEFINED = "q1_undefined"
 STATUS_Q3_UNDEFINED = "q3_undefined"
 STATUS_STRUCTURE = "structure_check_failed"
 STATUS_WRIST_UNDEFINED = "wrist_undefined"
+STEP_TWO_STATUSES = (STATUS_TOO_FAR, STATUS_TOO_CLOSE, STATUS_ELBOW_RANGE)
+"""Statuses of Step two: the target is out of reach or needs θ4 outside the elbow range."""
 FALLBACK_STATUSES = (STATUS_Q1_UNDEFINED, STATUS_Q3_UNDEFINED, STATUS_STRUCTURE)
 """Statuses meaning "eq. (8) has no solution", which Step four sends to another IK method."""
 
 
-def link_lengths(table: DHTable | None) -> tuple[float, float]:
-    """Check that a DH table has Table 1's shape and return ``(L_a, L_b) = (a3, a4)`` [m].
+@dataclasses.dataclass(frozen=True)
+class PaperGeometry:
+    """The structure the printed algorithm needs, read from an arm's DH table.
 
-    The shape: 7 rows, every ``d`` and ``θ`` offset zero, ``a = (0, 0, a3, a4, 0, 0, 0)`` with
-    ``a3, a4 > 0``, Table 1's twists, no base or tool transform (the shoulder is at the world
-    origin and the wrist *is* the end effector, as the paper assumes in eq. (8)).
+    Attributes:
+        la: upper-arm length ``L_a = |E|`` [m], E the origin of DH frame 3 (``a3`` for Table 1).
+        lb: forearm length ``L_b = |W − E|`` [m] (``a4`` for Table 1).
+        wrist_offset: the wrist centre W in DH frame 4 [m], shape (3,) (``(0, 0, d5)`` in the
+            standard convention; zero for Table 1).
+        table: the arm's DH table.
+        chain: the table without its base and tool transforms: ``chain.fk`` is ``A1 ⋯ A7``.
+        law_of_cosines_holds: ``|W|² = L_a² + L_b² + 2 L_a L_b cos θ4`` at
+            :data:`LAW_OF_COSINES_SAMPLES` random configurations, i.e. eq. (7)'s θ4 is the
+            joint-4 angle. The θ = 0 checks of :func:`paper_geometry` imply it in the standard
+            convention; in the modified one, where z3 is the axis of joint 3, they do not
+            (Table 1 read that way passes them, but its elbow is joint 3).
+    """
+
+    la: float
+    lb: float
+    wrist_offset: NDArray[np.float64]
+    table: DHTable
+    chain: DHTable
+    law_of_cosines_holds: bool
+
+    def __post_init__(self) -> None:
+        self.wrist_offset.setflags(write=False)
+
+    @property
+    def theta_offset(self) -> NDArray[np.float64]:
+        """``θ_offset`` of rows 1..7 [rad]: DH angle ``θ = q + θ_offset``, shape (7,)."""
+        return np.array([r.theta_offset for r in self.chain.rows])
+
+    def to_frame0(self, targets: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Targets ``G`` (tool in world) as ``G0 = base⁻¹ G tool⁻¹`` (frame 7 in frame 0).
+
+        Args:
+            targets: poses ``G`` [m], shape (N, 4, 4).
+
+        Returns:
+            ``G0`` [m], shape (N, 4, 4); ``G`` itself when base and tool are the identity.
+        """
+        base_inv = np.linalg.inv(self.table.transform_base_to_world)
+        tool_inv = np.linalg.inv(self.table.transform_tool_to_flange)
+        return base_inv @ targets @ tool_inv
+
+    def wrist(self, frame4: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Eq. (8) generalised: ``A1 A2 A3 A4 [wrist_offset; 1]`` [m], (N, 4, 4) -> (N, 3)."""
+        return frame4[:, :3, :3] @ self.wrist_offset + frame4[:, :3, 3]
+
+
+def paper_geometry(table: DHTable | None) -> PaperGeometry:
+    """Check that a DH table has the structure the printed algorithm assumes, and read it.
+
+    The structure: 7 rows with Table 1's twists (the printed closed forms assume them); rows
+    1–2 with ``a = d = 0`` (the shoulder at the origin of DH frame 0); the wrist centre fixed in
+    frame 4 (``a5 = a6 = a7 = d6 = d7 = 0``, ``d5`` allowed); and at θ = 0 the elbow axis z3
+    perpendicular to the upper arm E (origin of frame 3) and to the forearm W − E, with the arm
+    straight (W − E along E). Checked numerically with the table's own FK without base and tool.
+
+    Args:
+        table: the arm's DH table (``Arm.dh``).
+
+    Returns:
+        The :class:`PaperGeometry`; for Table 1, ``(la, lb) = (a3, a4)``.
 
     Raises:
-        UnsupportedArmError: no table, or a table of another shape.
+        UnsupportedArmError: no table, or a table of another structure (the message says which
+            part).
     """
     if table is None:
         raise UnsupportedArmError("paper", "it has no DH table (build it from a DH .toml file)")
     if table.n != 7:
         raise UnsupportedArmError("paper", f"its DH table has {table.n} rows, not 7")
-    a = np.array([r.a for r in table.rows])
-    other = np.abs([[r.d, r.theta_offset] for r in table.rows]).max()
-    twist = np.abs(np.array([r.alpha for r in table.rows]) - TABLE1_TWISTS).max()
+    rows = table.rows
+    twist = np.abs(np.array([r.alpha for r in rows]) - TABLE1_TWISTS).max()
+    if twist > GEOMETRY_TOLERANCE:
+        raise UnsupportedArmError("paper", "its twists are not Table 1's (pi/2, pi/2, -pi/2, "
+                                  "pi/2, -pi/2, pi/2, -pi/2): the printed closed forms "
+                                  "assume them")  # fmt: skip
     problems = []
-    if np.abs(a[[0, 1, 4, 5, 6]]).max() > SHAPE_TOLERANCE or min(a[2], a[3]) <= 0:
-        problems.append(f"a = {np.round(a, 6).tolist()} is not (0, 0, a3 > 0, a4 > 0, 0, 0, 0)")
-    if other > SHAPE_TOLERANCE:
-        problems.append("some d or theta_offset is not zero")
-    if twist > SHAPE_TOLERANCE:
-        problems.append("its twists are not Table 1's (pi/2, pi/2, -pi/2, pi/2, ...)")
-    for name in ("transform_base_to_world", "transform_tool_to_flange"):
-        if np.abs(getattr(table, name) - np.eye(4)).max() > SHAPE_TOLERANCE:
-            problems.append(f"{name} is not the identity")
+    if np.abs([[r.a, r.d] for r in rows[:2]]).max() > GEOMETRY_TOLERANCE:
+        problems.append("rows 1-2 need a = d = 0 (shoulder at the origin of DH frame 0)")
+    if np.abs([rows[4].a, rows[5].a, rows[6].a, rows[5].d, rows[6].d]).max() > GEOMETRY_TOLERANCE:
+        problems.append("the wrist centre is not fixed in DH frame 4 "
+                        "(needs a5 = a6 = a7 = d6 = d7 = 0)")  # fmt: skip
     if problems:
-        raise UnsupportedArmError("paper", "not Table 1's shape: " + "; ".join(problems))
-    return float(a[2]), float(a[3])
+        raise UnsupportedArmError("paper", "not the paper's structure: " + "; ".join(problems))
+    chain = dataclasses.replace(table, transform_base_to_world=np.eye(4),
+                                transform_tool_to_flange=np.eye(4))  # fmt: skip
+    offset = np.array([r.theta_offset for r in rows])
+    frames = chain.fk(-offset, all_frames=True)  # θ = 0; frames[i] is DH frame i + 1
+    wrist_offset = (np.linalg.inv(frames[3]) @ frames[4])[:3, 3]
+    elbow, z3 = frames[2][:3, 3], frames[2][:3, 2]
+    forearm = frames[3][:3, :3] @ wrist_offset + frames[3][:3, 3] - elbow
+    la, lb = float(np.linalg.norm(elbow)), float(np.linalg.norm(forearm))
+    if min(la, lb) <= GEOMETRY_TOLERANCE:
+        raise UnsupportedArmError("paper", f"not the paper's structure: L_a = {la:.6g} m, "
+                                  f"L_b = {lb:.6g} m (both must be > 0)")  # fmt: skip
+    checks = {
+        "the elbow axis z3 is not perpendicular to the upper arm at theta = 0": z3 @ elbow / la,
+        "the elbow axis z3 is not perpendicular to the forearm at theta = 0": z3 @ forearm / lb,
+        "the arm is not straight at theta = 0": np.linalg.norm(elbow / la - forearm / lb),
+    }
+    problems = [text for text, value in checks.items() if abs(value) > GEOMETRY_TOLERANCE]
+    if problems:
+        raise UnsupportedArmError("paper", "not the paper's structure: " + "; ".join(problems))
+    rng = np.random.default_rng(LAW_OF_COSINES_SEED)
+    theta = rng.uniform(-np.pi, np.pi, size=(LAW_OF_COSINES_SAMPLES, 7))
+    frame4 = chain.fk(theta - offset, all_frames=True)[:, 3]
+    reach2 = np.sum((frame4[:, :3, :3] @ wrist_offset + frame4[:, :3, 3]) ** 2, axis=1)
+    cosines = la**2 + lb**2 + 2.0 * la * lb * np.cos(theta[:, 3])  # |W|² if θ4 bends the elbow
+    holds = bool(np.abs(reach2 - cosines).max() <= GEOMETRY_TOLERANCE * (la + lb) ** 2)
+    return PaperGeometry(la, lb, wrist_offset, table, chain, law_of_cosines_holds=holds)
+
+
+def joint_angles(theta: NDArray[np.float64], table: DHTable) -> NDArray[np.float64]:
+    """Joint angles ``q = θ − θ_offset`` of DH angles θ [rad], shape (N, 7).
+
+    A ``q`` outside its joint's limits is wrapped to (−π, π] when that lands inside them (the
+    same pose); otherwise it is left as is for the common success rule to judge.
+    """
+    q = theta - np.array([r.theta_offset for r in table.rows])
+    wrapped = np.pi - np.mod(np.pi - q, 2.0 * np.pi)
+    lower, upper = table.lower, table.upper
+    inside = (q >= lower) & (q <= upper)
+    return np.where(~inside & (wrapped >= lower) & (wrapped <= upper), wrapped, q)
 
 
 def modified_reading(table: DHTable) -> DHTable:
@@ -113,8 +223,8 @@ def elbow_angle(
 
     Args:
         lt: ``L_t = |t_g|`` [m] (eq. (6)), shape (N,).
-        la: upper-arm length ``a3`` [m].
-        lb: forearm length ``a4`` [m].
+        la: upper-arm length ``L_a`` [m] (``a3`` for Table 1).
+        lb: forearm length ``L_b`` [m] (``a4`` for Table 1).
 
     Returns:
         ``(theta4, cosine)``: θ4 [rad] (0 where ``|cosine| > 1``) and the argument of cos⁻¹.
@@ -149,9 +259,9 @@ def shoulder_angles(
         -\sigma t_{gy}\big), \ \sigma = \operatorname{sign} k.
 
     Args:
-        t: wrist (end-effector) positions ``t_g`` [m], shape (N, 3).
-        la: ``a3`` [m].
-        lb: ``a4`` [m].
+        t: wrist (end-effector) positions ``t_g`` in DH frame 0 [m], shape (N, 3).
+        la: ``a3``, or ``L_a`` of :class:`PaperGeometry` [m].
+        lb: ``a4``, or ``L_b`` [m].
 
     Returns:
         ``(q1, q2, q3)`` [rad], NaN where a printed formula is undefined (0/0, |cos| > 1).
@@ -211,19 +321,26 @@ class PaperSteps:
     """Every intermediate quantity of the printed algorithm for N targets.
 
     Attributes:
-        q: θ1..θ7 [rad], shape (N, 7), zeros where a formula is undefined (never NaN).
+        q: joint angles ``θ − θ_offset`` [rad] (:func:`joint_angles`), shape (N, 7), never NaN;
+            equal to θ for Table 1.
+        theta: the DH angles θ1..θ7 the printed formulas give [rad], shape (N, 7), 0 where a
+            formula is undefined (later steps use that 0).
         status: ``"ok"`` or the first step that failed, shape (N,).
-        link_lengths: ``(L_a, L_b)`` [m].
-        lt: ``L_t`` of eq. (6) [m], shape (N,).
+        geometry: the arm's :class:`PaperGeometry`.
+        targets_frame0: ``G0 = base⁻¹ G tool⁻¹``, the targets in DH frame 0, shape (N, 4, 4).
+        lt: ``L_t = |t_g|`` of eq. (6) (in frame 0) [m], shape (N,).
         elbow_cosine: the argument of cos⁻¹ in eq. (7), shape (N,).
-        wrist_position: ``A1 A2 A3 A4 [0 0 0 1]ᵀ`` at the computed angles [m], shape (N, 3).
+        wrist_position: ``A1 A2 A3 A4 [wrist_offset; 1]`` at the computed angles, in frame 0
+            [m], shape (N, 3).
         structure_error: ``|wrist_position − t_g|`` of Step four [m], shape (N,).
         rw: ``R_w`` of eq. (11), shape (N, 3, 3).
     """
 
     q: NDArray[np.float64]
+    theta: NDArray[np.float64]
     status: NDArray[np.str_]
-    link_lengths: tuple[float, float]
+    geometry: PaperGeometry
+    targets_frame0: NDArray[np.float64]
     lt: NDArray[np.float64]
     elbow_cosine: NDArray[np.float64]
     wrist_position: NDArray[np.float64]
@@ -231,9 +348,14 @@ class PaperSteps:
     rw: NDArray[np.float64]
 
     def __post_init__(self) -> None:
-        for name in ("q", "status", "lt", "elbow_cosine", "wrist_position", "structure_error",
-                     "rw"):  # fmt: skip
+        for name in ("q", "theta", "status", "targets_frame0", "lt", "elbow_cosine",
+                     "wrist_position", "structure_error", "rw"):  # fmt: skip
             getattr(self, name).setflags(write=False)
+
+    @property
+    def link_lengths(self) -> tuple[float, float]:
+        """``(L_a, L_b)`` [m] (``(a3, a4)`` for Table 1)."""
+        return self.geometry.la, self.geometry.lb
 
 
 def printed_algorithm(
@@ -245,8 +367,11 @@ def printed_algorithm(
 ) -> PaperSteps:
     """Run steps one to five of the paper on N targets (no fallback).
 
+    The targets are first expressed in DH frame 0 (``G0 = base⁻¹ G tool⁻¹``); the printed
+    formulas then run unchanged with ``a3 → L_a``, ``a4 → L_b`` and give DH angles θ.
+
     Args:
-        table: the arm's DH table (Table 1's shape, see :func:`link_lengths`).
+        table: the arm's DH table (the paper's structure, see :func:`paper_geometry`).
         targets: validated target poses ``G`` (eq. (5)), shape (N, 4, 4) [m].
         structure_tolerance: Step-four tolerance [m].
         elbow_range: open interval allowed for θ4 [rad] (Step two).
@@ -255,12 +380,14 @@ def printed_algorithm(
         The :class:`PaperSteps`.
 
     Raises:
-        UnsupportedArmError: the table is missing or not of Table 1's shape.
+        UnsupportedArmError: the table is missing or not of the paper's structure.
     """
-    la, lb = link_lengths(table)
-    assert table is not None  # for mypy; link_lengths raised otherwise
+    geometry = paper_geometry(table)
+    assert table is not None  # for mypy; paper_geometry raised otherwise
+    la, lb = geometry.la, geometry.lb
     n = targets.shape[0]
-    t, rg = targets[:, :3, 3], targets[:, :3, :3]
+    g0 = geometry.to_frame0(targets)
+    t, rg = g0[:, :3, 3], g0[:, :3, :3]
     status = np.full(n, STATUS_OK, dtype=object)
 
     def fail(mask: NDArray[np.bool_], reason: str) -> None:
@@ -274,19 +401,21 @@ def printed_algorithm(
     q1, q2, q3 = shoulder_angles(t, la, lb)  # Step three
     fail(np.isnan(q1), STATUS_Q1_UNDEFINED)
     fail(np.isnan(q3) | np.isnan(q2), STATUS_Q3_UNDEFINED)
-    q = np.zeros((n, 7))
-    q[:, 0], q[:, 1], q[:, 2], q[:, 3] = q1, q2, q3, theta4
-    q = np.nan_to_num(q, nan=0.0)
-    frame4 = table.fk(q, all_frames=True)[:, 3]  # A1 A2 A3 A4, eq. (8)
-    wrist = frame4[:, :3, 3]
+    theta = np.zeros((n, 7))
+    theta[:, 0], theta[:, 1], theta[:, 2], theta[:, 3] = q1, q2, q3, theta4
+    theta = np.nan_to_num(theta, nan=0.0)
+    frame4 = geometry.chain.fk(theta - geometry.theta_offset, all_frames=True)[:, 3]
+    wrist = geometry.wrist(frame4)  # A1 A2 A3 A4 [wrist_offset; 1], eq. (8)
     structure_error = np.linalg.norm(wrist - t, axis=1)  # Step four
     fail(structure_error > structure_tolerance, STATUS_STRUCTURE)
     rw = wrist_rotation(frame4[:, :3, :3], rg)  # Step five, eq. (11)
     q5, q6, q7 = wrist_angles(rw)
     fail(np.isnan(q5) | np.isnan(q6) | np.isnan(q7), STATUS_WRIST_UNDEFINED)
-    q[:, 4], q[:, 5], q[:, 6] = q5, q6, q7
-    q = np.nan_to_num(q, nan=0.0)
-    return PaperSteps(q, status.astype(str), (la, lb), lt, cosine, wrist, structure_error, rw)
+    theta[:, 4], theta[:, 5], theta[:, 6] = q5, q6, q7
+    theta = np.nan_to_num(theta, nan=0.0)
+    q = joint_angles(theta, table)
+    return PaperSteps(q, theta, status.astype(str), geometry, g0, lt, cosine, wrist,
+                      structure_error, rw)  # fmt: skip
 
 
 @register_solver("paper", "Al-Faiz & Al-Mashhadany (2010), steps one to five as printed")
@@ -302,7 +431,7 @@ def solve_paper(
     """The printed algorithm as a registered solver (``method="paper"``).
 
     Args:
-        arm: an arm built from a DH table of Table 1's shape.
+        arm: an arm with a DH table of the paper's structure (:func:`paper_geometry`).
         targets: validated poses, shape (N, 4, 4).
         structure_tolerance: Step-four tolerance [m].
         elbow_range: open interval allowed for θ4 [rad].
@@ -316,7 +445,7 @@ def solve_paper(
         ``elbow_cosine``, ``lt`` [m] and ``fallback`` (bool, which targets went to it).
 
     Raises:
-        UnsupportedArmError: the arm has no DH table of Table 1's shape.
+        UnsupportedArmError: the arm has no DH table of the paper's structure.
         UnknownSolverError: ``fallback`` names no registered solver.
     """
     if fallback is not None and fallback not in SOLVERS:
@@ -378,7 +507,7 @@ def paper_ik(
     """Single-pose entry: the batch solver with N = 1, plus every intermediate quantity.
 
     Args:
-        arm: an arm built from a DH table of Table 1's shape.
+        arm: an arm with a DH table of the paper's structure (:func:`paper_geometry`).
         target: the pose ``G`` (eq. (5)) [m], shape (4, 4).
         structure_tolerance: Step-four tolerance [m].
         elbow_range: open interval allowed for θ4 [rad].
@@ -391,7 +520,7 @@ def paper_ik(
 
     Raises:
         InvalidInputError, InvalidPoseError: ``target`` is not one valid pose.
-        UnsupportedArmError: the arm has no DH table of Table 1's shape.
+        UnsupportedArmError: the arm has no DH table of the paper's structure.
     """
     poses, single = as_poses(target, "target")
     if not single:

@@ -1,11 +1,13 @@
-"""How often the paper's printed algorithm works across the workspace of the paper arm.
+"""How often the paper's printed algorithm works across the workspace of an arm.
 
 Targets are the Pinocchio FK of joint angles drawn uniformly within the joint limits (so every
 target is reachable and its generating angles are known). Each is solved with
 ``arm_ik.solve(arm, T, method="paper")`` and judged by the common success rule. The script
-prints the success rate, the statuses, and the rates by generating joint angle.
+prints the success rate, the statuses, and the rates by generating joint angle. ``--model``
+is the paper arm (Table 1) or one of the human arms (``docs/human_arm.md``), on which the
+printed formulas run in DH frame 0 with ``a3, a4 → L_a, L_b`` (``arm_ik.paper.PaperGeometry``).
 
-Usage: ``.venv/bin/python scripts/paper_workspace.py [--n 100000] [--seed 2010]``
+Usage: ``.venv/bin/python scripts/paper_workspace.py [--model paper] [--n 100000] [--seed 2010]``
 """
 
 from __future__ import annotations
@@ -19,33 +21,41 @@ import numpy as np
 from numpy.typing import NDArray
 
 import arm_ik
+from arm_ik.paper import ELBOW_RANGE, STEP_TWO_STATUSES, paper_geometry
 
 DEFAULT_N = 100_000
 DEFAULT_SEED = 2010
+DEFAULT_MODEL = "paper"
+MODELS = ("paper", "human-left", "human-right")
 N_BINS = 6
-A4_OVER_A3 = 1.25  # Table 1: a4 / a3 = 25 cm / 20 cm
 
 
 @dataclass(frozen=True)
 class WorkspaceRun:
     """One sweep of the printed algorithm over reachable targets."""
 
+    arm: arm_ik.Arm
     q_generating: NDArray[np.float64]
     result_targets: NDArray[np.float64]
     result: arm_ik.IKResult
     seconds: float
 
 
-def run(n: int = DEFAULT_N, seed: int = DEFAULT_SEED, fallback: str | None = None) -> WorkspaceRun:
-    """Draw ``n`` reachable targets with ``seed`` and solve them with the printed algorithm
-    (``fallback``: the solver Step four hands its failures to, e.g. ``"dls"``)."""
-    arm = arm_ik.load_arm("paper")
+def run(
+    n: int = DEFAULT_N,
+    seed: int = DEFAULT_SEED,
+    fallback: str | None = None,
+    model: str = DEFAULT_MODEL,
+) -> WorkspaceRun:
+    """Draw ``n`` reachable targets of ``model`` with ``seed`` and solve them with the printed
+    algorithm (``fallback``: the solver Step four hands its failures to, e.g. ``"dls"``)."""
+    arm = arm_ik.load_arm(model)
     rng = np.random.default_rng(seed)
     q = arm.random_q(n, rng)
     targets = arm.fk(q)
     start = time.perf_counter()
     result = arm_ik.solve(arm, targets, method="paper", fallback=fallback)
-    return WorkspaceRun(q, targets, result, time.perf_counter() - start)
+    return WorkspaceRun(arm, q, targets, result, time.perf_counter() - start)
 
 
 def status_counts(result: arm_ik.IKResult) -> dict[str, int]:
@@ -58,12 +68,24 @@ def paper_status_counts(result: arm_ik.IKResult) -> dict[str, int]:
     return dict(Counter(result.details["paper_status"].tolist()).most_common())
 
 
+def q3_rule(ws: WorkspaceRun) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """Erratum E6's rule: ``|t_gz / t_gx| > L_b / L_a`` with ``t_g`` in DH frame 0.
+
+    Returns:
+        ``(rule, passed_step_two)``, each of shape (N,); the printed q3 is undefined exactly
+        where both hold.
+    """
+    geometry = paper_geometry(ws.arm.dh)
+    t = geometry.to_frame0(ws.result_targets)[:, :3, 3]
+    rule = np.abs(t[:, 2] / t[:, 0]) > geometry.lb / geometry.la
+    return rule, ~np.isin(ws.result.details["paper_status"], STEP_TWO_STATUSES)
+
+
 def rate_by_angle(
     ws: WorkspaceRun, joint: int, bins: int = N_BINS
 ) -> list[tuple[float, float, int, float]]:
     """Success rate in equal bins of one generating joint angle: ``(lo, hi, count, rate)``."""
-    arm = arm_ik.load_arm("paper")
-    edges = np.linspace(arm.lower[joint], arm.upper[joint], bins + 1)
+    edges = np.linspace(ws.arm.lower[joint], ws.arm.upper[joint], bins + 1)
     which = np.clip(np.digitize(ws.q_generating[:, joint], edges) - 1, 0, bins - 1)
     out = []
     for b in range(bins):
@@ -75,13 +97,17 @@ def rate_by_angle(
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model", default=DEFAULT_MODEL, choices=MODELS, help="the arm")
     parser.add_argument("--n", type=int, default=DEFAULT_N, help="number of targets")
     parser.add_argument("--seed", type=int, default=DEFAULT_SEED, help="rng seed")
     parser.add_argument("--fallback", default=None, help="solver for Step-four failures (dls)")
     args = parser.parse_args(argv)
-    ws = run(args.n, args.seed, args.fallback)
+    ws = run(args.n, args.seed, args.fallback, args.model)
     res = ws.result
     n = len(res)
+    geometry = paper_geometry(ws.arm.dh)
+    print(f"model: {args.model}; L_a = {geometry.la:.4f} m, L_b = {geometry.lb:.4f} m, "
+          f"wrist in frame 4 = {np.round(geometry.wrist_offset, 4).tolist()} m")  # fmt: skip
     print(
         f"targets: {n} reachable (FK of uniform q within limits, seed {args.seed}); "
         f"fallback: {args.fallback}"
@@ -96,22 +122,29 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {status:24s} {count:7d}  {count / n:.4f}")
     defined = res.details["paper_status"] == "structure_check_failed"
     structure = res.details["structure_error"][defined]
-    print(f"Step-four error |A1..A4 e - t_g| [m] where steps 1-3 are defined ({defined.sum()}): "
-          f"min {structure.min():.2e}, 5% {np.quantile(structure, 0.05):.4f}, "
-          f"median {np.median(structure):.4f}, 95% {np.quantile(structure, 0.95):.4f}")  # fmt: skip
+    if defined.any():
+        q05, q50, q95 = np.quantile(structure, [0.05, 0.5, 0.95])
+        print(
+            f"Step-four error |W - t_g| [m] where steps 1-3 are defined ({defined.sum()}): "
+            f"min {structure.min():.2e}, 5% {q05:.4f}, median {q50:.4f}, 95% {q95:.4f}"
+        )
     passed = res.details["paper_status"] == "ok"
     if passed.any():
         print(f"passing the printed algorithm's own checks: {int(passed.sum())}; their "
               f"Pinocchio errors: position median {np.median(res.position_error[passed]):.3g} m, "
               f"orientation median {np.median(res.orientation_error[passed]):.3g} rad")  # fmt: skip
-    t = ws.result_targets[:, :3, 3]
-    ratio_rule = np.abs(t[:, 2] / t[:, 0]) > A4_OVER_A3
+    rule, step_two = q3_rule(ws)
     undefined = res.details["paper_status"] == "q3_undefined"
-    print(f"q3_undefined exactly where |t_gz/t_gx| > a4/a3 = {A4_OVER_A3}: "
-          f"{bool(np.all(undefined == ratio_rule))} ({int(ratio_rule.sum())} targets)")  # fmt: skip
-    theta4 = np.pi - np.arccos(res.details["elbow_cosine"])
-    print("eq. (7) theta4 vs generating q4: max |diff| "
-          f"{np.abs(theta4 - ws.q_generating[:, 3]).max():.3g} rad")  # fmt: skip
+    print(f"q3_undefined exactly where |t_gz/t_gx| > L_b/L_a = {geometry.lb / geometry.la:.4f} "
+          f"(t_g in frame 0; among the {int(step_two.sum())} passing Step two): "
+          f"{bool(np.array_equal(undefined[step_two], rule[step_two]))} "
+          f"({int(rule[step_two].sum())} targets)")  # fmt: skip
+    theta4 = np.pi - np.arccos(np.clip(res.details["elbow_cosine"], -1.0, 1.0))
+    elbow = ws.q_generating[:, 3] + geometry.theta_offset[3]  # DH angle of the generating q4
+    diff = np.abs(theta4 - elbow)
+    inside = (elbow > ELBOW_RANGE[0]) & (elbow < ELBOW_RANGE[1])
+    print(f"eq. (7) theta4 vs generating q4 + offset: max |diff| {diff.max():.3g} rad; "
+          f"{diff[inside].max():.3g} rad on the {int(inside.sum())} inside 15-160 deg")  # fmt: skip
     worst = max(rate for joint in range(7) for *_, rate in rate_by_angle(ws, joint))
     print(f"largest success rate in any of {N_BINS} bins of any generating q_i: {worst:.6f}")
     return 0

@@ -65,19 +65,46 @@ def test_refuses_arm_without_dh_table(paper_arm: arm_ik.Arm) -> None:
         arm_ik.solve(arm, np.eye(4), method=SOLVER)
 
 
-def test_refuses_the_human_arm() -> None:
-    with pytest.raises(UnsupportedArmError):
-        arm_ik.solve(arm_ik.load_arm("human-left"), np.eye(4), method=SOLVER)
+@pytest.mark.parametrize("model", ["human-left", "human-right"])
+def test_runs_on_the_human_arm(model: str) -> None:
+    """The human arms have the paper's structure (tests/test_paper_human.py measures them)."""
+    arm = arm_ik.load_arm(model)
+    result = arm_ik.solve(arm, arm.fk(arm.q_mid), method=SOLVER)
+    assert len(result) == 1 and np.isfinite(result.q).all(), f"{SOLVER=} {model=}"
 
 
-def test_refuses_table_of_another_shape(paper_arm: arm_ik.Arm) -> None:
+def test_refuses_table_with_other_twists(paper_arm: arm_ik.Arm) -> None:
     assert paper_arm.dh is not None
     rows = list(paper_arm.dh.rows)
-    rows[4] = dataclasses.replace(rows[4], a=0.05)
+    rows[2] = dataclasses.replace(rows[2], alpha=math.pi / 2)
     arm = arm_from_dh(dataclasses.replace(paper_arm.dh, rows=tuple(rows)))
-    with pytest.raises(UnsupportedArmError, match="not Table 1's shape") as err:
+    with pytest.raises(UnsupportedArmError, match="twists are not Table 1's") as err:
         arm_ik.solve(arm, np.eye(4), method=SOLVER)
     assert isinstance(err.value, ArmIKError)
+
+
+@pytest.mark.parametrize(
+    ("row", "change", "message"),
+    [
+        (4, {"a": 0.05}, "wrist centre is not fixed in DH frame 4"),
+        (5, {"d": 0.05}, "wrist centre is not fixed in DH frame 4"),
+        (1, {"d": 0.05}, "shoulder at the origin of DH frame 0"),
+        (2, {"d": 0.05}, "the arm is not straight"),
+        (3, {"d": 0.05}, "z3 is not perpendicular to the forearm"),
+        (3, {"a": 0.0}, "L_b = 0 m"),
+    ],
+    ids=["a5", "d6", "d2", "d3", "d4", "a4-zero"],
+)
+def test_refuses_table_of_another_structure(
+    paper_arm: arm_ik.Arm, row: int, change: dict[str, float], message: str
+) -> None:
+    assert paper_arm.dh is not None
+    rows = list(paper_arm.dh.rows)
+    rows[row] = dataclasses.replace(rows[row], **change)
+    arm = arm_from_dh(dataclasses.replace(paper_arm.dh, rows=tuple(rows)))
+    with pytest.raises(UnsupportedArmError, match="not the paper's structure") as err:
+        arm_ik.solve(arm, np.eye(4), method=SOLVER)
+    assert message in str(err.value), f"{SOLVER=}: {err.value}"
 
 
 @pytest.mark.parametrize(
