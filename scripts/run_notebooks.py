@@ -1,0 +1,44 @@
+"""Execute the notebooks and keep the executed copies (git-ignored) in results/notebooks/.
+
+Usage: ``python scripts/run_notebooks.py [--full] [NAME ...]``. ``--full`` sets
+``ARM_IK_FULL=1``: the notebooks then use their research sizes instead of the test sizes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+import nbformat
+from nbclient import NotebookClient
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--full", action="store_true", help="research sizes (slow)")
+    parser.add_argument("names", nargs="*", help="notebook names (default: all)")
+    args = parser.parse_args(argv)
+    if args.full:
+        os.environ["ARM_IK_FULL"] = "1"
+    out = ROOT / "results" / "notebooks"
+    out.mkdir(parents=True, exist_ok=True)
+    os.environ["ARM_IK_NOTEBOOK_OUT"] = str(out)
+    paths = sorted((ROOT / "notebooks").glob("*.ipynb"))
+    if args.names:
+        paths = [p for p in paths if p.stem in args.names or p.name in args.names]
+    for path in paths:
+        print(f"running {path.name} ({'full' if args.full else 'small'} size) ...", flush=True)
+        nb = nbformat.read(path, as_version=4)
+        NotebookClient(nb, timeout=3600, kernel_name="python3",
+                       resources={"metadata": {"path": str(path.parent)}}).execute()  # fmt: skip
+        nbformat.write(nb, out / path.name)
+        print(f"  wrote {out / path.name}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
