@@ -5,7 +5,8 @@ target is reachable and its generating angles are known). Each is solved with
 ``arm_ik.solve(arm, T, method="paper")`` and judged by the common success rule. The script
 prints the success rate, the statuses, and the rates by generating joint angle. ``--model``
 is the paper arm (Table 1) or one of the human arms (``docs/human_arm.md``), on which the
-printed formulas run in DH frame 0 with ``a3, a4 → L_a, L_b`` (``arm_ik.paper.PaperGeometry``).
+printed formulas run in DH frame 0 with ``a3, a4 → L_a, L_b``
+(``arm_ik.paper_geometry.PaperGeometry``).
 
 Usage: ``.venv/bin/python scripts/paper_workspace.py [--model paper] [--n 100000] [--seed 2010]``
 """
@@ -21,7 +22,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 import arm_ik
-from arm_ik.paper import ELBOW_RANGE, STEP_TWO_STATUSES, paper_geometry
+from arm_ik.paper import ELBOW_RANGE, STEP_TWO_STATUSES
+from arm_ik.paper_geometry import paper_geometry
 
 DEFAULT_N = 100_000
 DEFAULT_SEED = 2010

@@ -1,20 +1,34 @@
 """The paper's case study, measured (docs/case_study.md; numbers from scripts/paper_case_study.py).
 
 Table 1 in metres (a3 = 0.20 m, a4 = 0.25 m); target [29.71, 13.45, 23.09] cm with the
-orientation "(π, π/2, π/4)". Every measured value below is checked against Pinocchio FK.
+orientation "(π, π/2, π/4)". Every measured value below is checked against Pinocchio FK, both
+recomputed here and as returned by ``arm_ik.case_study.case_study_report``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import arm_ik
+from arm_ik.case_study import (
+    CASE_STUDY,
+    GAP_SAMPLES,
+    GAP_SEED,
+    CaseStudyReport,
+    case_study_report,
+    euler_matches,
+    modified_reading,
+    printed_shoulder_equations,
+)
 from arm_ik.dh import Convention
+from arm_ik.exceptions import UnsupportedArmError
 from arm_ik.model import arm_from_dh
-from arm_ik.paper import CASE_STUDY, STATUS_STRUCTURE, modified_reading, paper_ik, wrist_angles
+from arm_ik.paper import STATUS_STRUCTURE, paper_ik, wrist_angles
 from arm_ik.pose import orientation_error, position_error
 
 SOLVER = "paper"
@@ -23,6 +37,17 @@ PRINTED = 1e-4
 MEASURED = 1e-4
 """Agreement with the values measured by scripts/paper_case_study.py (printed to 4 decimals)."""
 CM = 100.0
+MODELS = Path(__file__).resolve().parents[1] / "models"
+EXACT = 1e-12
+"""Agreement of the report with the same quantity recomputed here [m] or [rad]."""
+EXPECTED_Q = {"standard": [0.6607, -1.8017, 2.2418, 0.9622, 0.5634, 0.2581, -0.6624],
+              "modified": [0.6607, -1.8017, 2.2418, 0.9622, -0.7407, 1.3173, -0.3277]}  # fmt: skip
+"""Item a: θ1..θ7 returned by the printed algorithm, per reading [rad]."""
+
+
+@pytest.fixture(scope="module")
+def report() -> CaseStudyReport:
+    return case_study_report()
 
 
 @pytest.fixture(scope="module")
@@ -34,10 +59,22 @@ def arms() -> dict[str, arm_ik.Arm]:
     return {"standard": arm, "modified": arm_from_dh(modified)}
 
 
-def test_orientation_is_urdf_rpy_roll_pi_pitch_half_pi_yaw_quarter_pi() -> None:
+def test_orientation_is_urdf_rpy_roll_pi_pitch_half_pi_yaw_quarter_pi(
+    report: CaseStudyReport,
+) -> None:
     """G's rotation is Rz(π/4) Ry(π/2) Rx(π): URDF roll π, pitch π/2, yaw π/4."""
     rotation = CASE_STUDY.target()[:3, :3]
     assert np.abs(rotation - np.array(CASE_STUDY.rotation_g)).max() < PRINTED
+    assert euler_matches() == ("Rz(0.25π) Ry(0.5π) Rx(1π)",)  # the only one of 12 x 6
+    assert report.orientation == euler_matches()
+    assert abs(report.rpy_gap - 6.78e-6) < 1e-8
+    assert np.array_equal(report.target, CASE_STUDY.target())
+
+
+def test_euler_search_can_fail() -> None:
+    """A rotation no product of the printed angles gives matches nothing."""
+    other = dataclasses.replace(CASE_STUDY, rotation_g=((1.0, 0.0, 0.0),) * 3)
+    assert euler_matches(other) == ()
 
 
 def test_printed_link_lengths_and_lt() -> None:
@@ -48,9 +85,8 @@ def test_printed_link_lengths_and_lt() -> None:
 
 
 def test_a_printed_algorithm_output(arms: dict[str, arm_ik.Arm]) -> None:
-    expected_q = [0.6607, -1.8017, 2.2418, 0.9622, 0.5634, 0.2581, -0.6624]
     result = paper_ik(arms["standard"], CASE_STUDY.target())
-    assert np.abs(result.q - expected_q).max() < MEASURED, f"{SOLVER=}: {result.q}"
+    assert np.abs(result.q - EXPECTED_Q["standard"]).max() < MEASURED, f"{SOLVER=}: {result.q}"
     assert result.status == STATUS_STRUCTURE and not result.success, f"{SOLVER=}"
     assert abs(result.position_error * CM - 21.6104) < MEASURED, f"{SOLVER=}"
     assert abs(result.orientation_error - 2.9017) < MEASURED, f"{SOLVER=}"
@@ -120,3 +156,93 @@ def test_d_printed_wrist_formulas_on_printed_rw() -> None:
     assert abs(q5 - CASE_STUDY.theta[4]) < PRINTED
     # published q6 = 0.904 and q7 = 0.4146 are the formulas' q7 and q6, signs dropped
     assert abs(q6 + CASE_STUDY.theta[6]) < PRINTED and abs(q7 + CASE_STUDY.theta[5]) < PRINTED
+
+
+# --------------------------------------------------------------- the library report, a to e
+
+
+@pytest.mark.parametrize(
+    ("reading", "position_cm", "angle_rad"),
+    [("standard", 21.6104, 2.9017), ("modified", 44.2725, 1.5708)],
+)
+def test_report_a(
+    report: CaseStudyReport,
+    arms: dict[str, arm_ik.Arm],
+    reading: str,
+    position_cm: float,
+    angle_rad: float,
+) -> None:
+    got = dict(report.printed_run.items())[reading]
+    direct = paper_ik(arms[reading], CASE_STUDY.target())
+    assert np.abs(got.q - direct.q).max() < EXACT, f"{SOLVER=} {reading=}"
+    assert np.abs(got.q - EXPECTED_Q[reading]).max() < MEASURED, f"{SOLVER=} {reading=}: {got.q}"
+    assert (got.status, got.success) == (STATUS_STRUCTURE, False), f"{SOLVER=} {reading=}"
+    assert abs(got.position_error * CM - position_cm) < MEASURED, f"{SOLVER=} {reading=}"
+    assert abs(got.orientation_error - angle_rad) < MEASURED, f"{SOLVER=} {reading=}"
+    assert abs(got.structure_error - direct.position_error) < EXACT, f"{SOLVER=} {reading=}"
+    assert abs(got.lt * CM - 39.9592) < MEASURED, f"{SOLVER=} {reading=}"
+    reached = arms[reading].fk(direct.q)
+    assert np.abs(got.wrist_position - reached[:3, 3]).max() < EXACT, f"{SOLVER=} {reading=}"
+    assert not got.q.flags.writeable and not got.rw.flags.writeable
+
+
+def test_report_b(report: CaseStudyReport, arms: dict[str, arm_ik.Arm]) -> None:
+    expected = {"standard": ((26.5105, 14.8956, 9.9150), 13.6347, 3.1004, 31.9843),
+                "modified": ((17.4229, 24.7016, 31.9782), 18.8831, 2.7970, 44.0037)}  # fmt: skip
+    for reading, got in report.published_fk.items():
+        position, distance, angle, wrist = expected[reading]
+        reached = arms[reading].fk(np.array(CASE_STUDY.theta))
+        assert np.abs(got.position - reached[:3, 3]).max() < EXACT, f"{reading=}"
+        assert np.abs(got.rotation - reached[:3, :3]).max() < EXACT, f"{reading=}"
+        assert np.abs(got.position * CM - position).max() < MEASURED, f"{reading=}"
+        assert abs(got.distance * CM - distance) < MEASURED, f"{reading=}"
+        assert abs(got.orientation_error - angle) < MEASURED, f"{reading=}"
+        assert abs(got.wrist_distance * CM - wrist) < MEASURED, f"{reading=}"
+
+
+def test_report_c(report: CaseStudyReport) -> None:
+    c = report.elbow
+    assert abs(c.lt * CM - 39.9592) < MEASURED
+    assert abs(c.cosine - -0.571735) < 1e-6
+    assert abs(c.arccos - 2.1794) < MEASURED and abs(c.theta4 - 0.9622) < MEASURED
+    assert c.theta4_printed == CASE_STUDY.theta[3]
+    assert abs(c.wrist_distance_printed * CM - 31.9843) < MEASURED
+
+
+def test_report_d(report: CaseStudyReport, arms: dict[str, arm_ik.Arm]) -> None:
+    d = report.rw
+    assert abs(d.orthogonality_error - 0.5769) < MEASURED
+    assert abs(d.determinant - 0.6552) < MEASURED
+    for reading, gap in d.gap.items():
+        dh = arms[reading].dh
+        assert dh is not None
+        frame4 = dh.fk(np.array(CASE_STUDY.theta), all_frames=True)[3]
+        from_printed = frame4[:3, :3].T @ np.array(CASE_STUDY.rotation_g)
+        assert np.abs(dict(d.from_published.items())[reading] - from_printed).max() < EXACT
+        assert abs(gap - {"standard": 1.3960, "modified": 0.9940}[reading]) < MEASURED
+    assert np.abs(np.array(d.wrist_formulas) - [0.4708, -0.4146, -0.9040]).max() < MEASURED
+
+
+def test_report_e(report: CaseStudyReport, arms: dict[str, arm_ik.Arm]) -> None:
+    e = report.shoulder
+    assert np.abs(e.at_published * CM - [10.1890, -34.9318, 24.7443]).max() < MEASURED
+    assert abs(e.q1_formula - 0.6607) < MEASURED
+    assert abs(e.q3_argument - -0.6217) < MEASURED and abs(e.q3_formula - 2.2418) < MEASURED
+    assert abs(math.cos(e.q3_formula) - e.q3_argument) < EXACT
+    # the gaps, recomputed from the real wrist of each reading (frame-4 origin of the DH table)
+    q = arms["standard"].random_q(GAP_SAMPLES, np.random.default_rng(GAP_SEED))
+    for reading, gap in e.median_gap.items():
+        dh = arms[reading].dh
+        assert dh is not None
+        wrist = dh.fk(q, all_frames=True)[:, 3, :3, 3]
+        median = float(np.median(np.linalg.norm(printed_shoulder_equations(q, 0.20, 0.25) - wrist,
+                                                axis=1)))  # fmt: skip
+        assert abs(gap - median) < EXACT, f"{reading=}"
+        assert abs(gap - {"standard": 0.3965, "modified": 0.4325}[reading]) < MEASURED
+
+
+def test_report_needs_a_dh_table() -> None:
+    urdf_arm = arm_ik.load_arm(MODELS / "paper_arm.urdf")
+    assert urdf_arm.dh is None
+    with pytest.raises(UnsupportedArmError, match="DH table"):
+        case_study_report(urdf_arm)

@@ -14,7 +14,8 @@ import pytest
 import sympy as sp
 
 import arm_ik
-from arm_ik.paper import CASE_STUDY, modified_reading, printed_algorithm, wrist_angles
+from arm_ik.case_study import CASE_STUDY, modified_reading, printed_shoulder_equations
+from arm_ik.paper import printed_algorithm, wrist_angles
 
 EXACT = 1e-12
 """Agreement of two evaluations of one expression [m] or [rad]."""
@@ -242,3 +243,10 @@ def test_E8_no_reachable_target_passes_the_structure_check(
     assert (steps.status != "ok").all()
     defined = steps.status == "structure_check_failed"
     assert steps.structure_error[defined].min() > 1e-4  # [m], far above the 1e-5 tolerance
+
+
+def test_E3_library_printed_equations_are_the_symbolic_ones(rng: np.random.Generator) -> None:
+    """``arm_ik.case_study.printed_shoulder_equations`` is the sympy PRINTED_SHOULDER."""
+    for q in rng.uniform(-np.pi, np.pi, size=(5, 7)):
+        got = printed_shoulder_equations(q[None], 0.20, 0.25)[0]
+        assert np.abs(got - _at(PRINTED_SHOULDER, q).ravel()).max() < EXACT, f"{q=}"

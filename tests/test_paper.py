@@ -12,16 +12,15 @@ import pytest
 
 import arm_ik
 from arm_ik import ArmIKError, InvalidInputError, InvalidPoseError, UnknownSolverError
+from arm_ik.case_study import CASE_STUDY, modified_reading
 from arm_ik.exceptions import UnsupportedArmError
 from arm_ik.model import arm_from_dh
 from arm_ik.paper import (
-    CASE_STUDY,
     STATUS_ELBOW_RANGE,
     STATUS_Q3_UNDEFINED,
     STATUS_STRUCTURE,
     STATUS_TOO_CLOSE,
     STATUS_TOO_FAR,
-    modified_reading,
     paper_ik,
     printed_algorithm,
     shoulder_angles,

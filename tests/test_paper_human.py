@@ -1,9 +1,10 @@
 """The printed algorithm on the human arms (issue 7, item 4) and on re-framed paper tables.
 
-The printed formulas run on any table of the paper's structure (``arm_ik.paper.PaperGeometry``)
-in DH frame 0. These tests show that the frame change, the lengths and the wrist offset are
-exact (so every failure left is the printed formulas'), and measure how the printed algorithm
-does on the two human arms (numbers in docs/errata.md, "On the human arm").
+The printed formulas run on any table of the paper's structure
+(``arm_ik.paper_geometry.PaperGeometry``) in DH frame 0. These tests show that the frame
+change, the lengths and the wrist offset are exact (so every failure left is the printed
+formulas'), and measure how the printed algorithm does on the two human arms (numbers in
+docs/errata.md, "On the human arm").
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import numpy as np
 import pytest
 
 import arm_ik
+from arm_ik.case_study import modified_reading
 from arm_ik.dh import transform_from_xyz_rpy
 from arm_ik.model import arm_from_dh
 from arm_ik.paper import (
@@ -25,10 +27,9 @@ from arm_ik.paper import (
     STATUS_Q3_UNDEFINED,
     STATUS_STRUCTURE,
     joint_angles,
-    modified_reading,
-    paper_geometry,
     printed_algorithm,
 )
+from arm_ik.paper_geometry import paper_geometry
 from arm_ik.solve import SOLVERS
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
