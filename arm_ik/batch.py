@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from tqdm.auto import tqdm
+from tqdm import tqdm
 
 from arm_ik.dh import DHTable
 from arm_ik.exceptions import InvalidInputError

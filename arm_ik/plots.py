@@ -13,6 +13,7 @@ through the shoulder centre.
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +26,7 @@ from numpy.typing import NDArray
 
 from arm_ik import analytic
 from arm_ik.model import Arm
+from arm_ik.reach import ReachTask
 from arm_ik.solve import SOLVERS
 from arm_ik.targets import shoulder_centre
 
@@ -369,3 +371,90 @@ def _target_poses(targets: pa.Table, kind: str) -> NDArray[np.float64]:
         poses[i, :3, :3] = quat.normalized().toRotationMatrix()
         poses[i, :3, 3] = [cols[c][k] for c in "xyz"]
     return poses
+
+
+def _swivel_window(intervals: NDArray[np.float64], start: float) -> list[tuple[float, float]]:
+    """Intervals [rad] of ``[−π, π]`` re-expressed in the window ``[start, start + 2π]``."""
+    pieces: list[tuple[float, float]] = []
+    for lo, hi in np.asarray(intervals, dtype=np.float64).reshape(-1, 2):
+        for shift in (-2 * np.pi, 0.0, 2 * np.pi):
+            a, b = max(lo + shift, start), min(hi + shift, start + 2 * np.pi)
+            if b > a:
+                pieces.append((float(a), float(b)))
+    return pieces
+
+
+def plot_reach_swivel(
+    tasks: ReachTask | Sequence[ReachTask],
+    *,
+    titles: Sequence[str] | None = None,
+    swivel_from: float = -np.pi,
+) -> Figure:
+    """Feasible swivel intervals along reach tasks (:func:`arm_ik.reach.reach_task`).
+
+    One pair of panels per task: the swivel intervals against the position along the path
+    (green: within all joint limits; grey: without the limits of the task's relaxed joints;
+    dots: the analytic solver's choice; red marks: points with no feasible swivel), and the
+    total feasible length of both sets.
+
+    Args:
+        tasks: one task or several (drawn one under the other).
+        titles: one title per task (default: the arm's name).
+        swivel_from: lower edge [rad] of the drawn swivel window ``[swivel_from, +2π]``.
+    """
+    items = [tasks] if isinstance(tasks, ReachTask) else list(tasks)
+    names = list(titles) if titles is not None else [t.arm_name for t in items]
+    fig = Figure(figsize=(9, 4.6 * len(items)), layout="constrained")
+    grid = fig.add_gridspec(2 * len(items), 1, height_ratios=[3.0, 1.0] * len(items))
+    lo_deg = np.degrees(swivel_from)
+    for k, (task, title) in enumerate(zip(items, names, strict=True)):
+        ax = fig.add_subplot(grid[2 * k])
+        ax_len = fig.add_subplot(grid[2 * k + 1], sharex=ax)
+        s = task.arc_length
+        width = float(np.min(np.diff(s))) if len(s) > 1 else 0.01
+        relaxed = ", ".join(str(j + 1) for j in task.relaxed_joints)
+        layers = (
+            (task.relaxed_sets, "0.82", f"without limits of joints {relaxed}"),
+            (task.swivel_sets, "C2", "within all joint limits"),
+        )
+        for sets, colour, label in layers:
+            for i, swivel_set in enumerate(sets):
+                bars = [(np.degrees(a), np.degrees(b - a))
+                        for a, b in _swivel_window(swivel_set.intervals, swivel_from)]  # fmt: skip
+                for y0, dy in bars:
+                    ax.broken_barh([(s[i] - width / 2, width)], (y0, dy), color=colour, lw=0,
+                                   label=label if label else None)  # fmt: skip
+                    label = ""
+        shown = np.degrees(swivel_from + np.mod(task.solved_swivel - swivel_from, 2 * np.pi))
+        ax.plot(s, shown, ".", color="k", ms=3, label="analytic solver's choice")
+        empty, closed = task.empty, task.closed_by_relaxed
+        if empty.any():
+            ax.plot(s[closed], np.full(int(closed.sum()), lo_deg + 8), "|", color="C3", ms=9,
+                    mew=1.5, label=f"empty: closed by the limits of joints {relaxed}")  # fmt: skip
+            other = empty & ~closed
+            if other.any():
+                ax.plot(s[other], np.full(int(other.sum()), lo_deg + 8), "x", color="k", ms=5,
+                        label="empty: closed by the other limits or out of reach")  # fmt: skip
+        ax.set_ylim(lo_deg, lo_deg + 360)
+        ax.set_yticks(np.arange(lo_deg, lo_deg + 361, 45))
+        ax.set_ylabel("swivel angle φ [deg]")
+        ax.set_title(title, fontsize=10)
+        ax.grid(alpha=0.3)
+        ax_len.plot(s, np.degrees(task.relaxed_total_length), color="0.5",
+                    label=f"without limits of joints {relaxed}")  # fmt: skip
+        ax_len.plot(s, np.degrees(task.total_length), color="C2", label="within all limits")
+        ax_len.set_ylim(0, 370)
+        ax_len.set_yticks([0, 90, 180, 270, 360])
+        ax_len.set_ylabel("feasible total [deg]")
+        ax_len.set_xlabel("position along the path from its start [m]")
+        ax_len.grid(alpha=0.3)
+        ax.tick_params(labelbottom=False)
+        ax.set_xlim(s[0] - width, s[-1] + width)
+    # One legend for all panels; the small panels' lines share the colours of the shading.
+    entries: dict[str, Any] = {}
+    for a in fig.axes[::2]:
+        for handle, label in zip(*a.get_legend_handles_labels(), strict=True):
+            entries.setdefault(label, handle)
+    fig.legend(list(entries.values()), list(entries), loc="outside lower center", ncol=2,
+               fontsize=8)  # fmt: skip
+    return fig
