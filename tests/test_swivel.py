@@ -1,0 +1,103 @@
+"""Feasible swivel sets: the interval type, the closed-form roots, and exactness of the ends."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from arm_ik.analytic import all_solutions, feasible_swivel, feasible_swivels, swivel_of
+from arm_ik.model import load_arm
+from arm_ik.swivel import SwivelSet, nearest_feasible, trig_roots, widest_centers, wrap
+
+# Named tolerances and sizes of this module, in one place.
+ROOT = 1e-12  # residual of k + c cos φ + s sin φ at a returned root
+END_PROBE = 1e-7  # [rad] probe distance either side of an interval end (accuracy goal 1e-6)
+GRID = 3601  # points of the brute-force cross-check grid
+SOLVER = "analytic"
+
+
+def test_swivel_set_basics() -> None:
+    s = SwivelSet(np.array([[-math.pi, -2.0], [0.5, 1.0], [2.5, math.pi]]))
+    assert s.contains(0.75) and not s.contains(0.0), f"{SOLVER=}"
+    assert s.contains(math.pi) and s.contains(-math.pi + 1e-3), f"{SOLVER=} wraps at ±π"
+    assert s.contains(0.75 + 2 * math.pi), f"{SOLVER=} wraps its argument"
+    assert abs(s.total_length - (math.pi - 2.0 + 0.5 + math.pi - 2.5)) < 1e-15, f"{SOLVER=}"
+    start, end = s.widest()  # type: ignore[misc]
+    assert abs(start - 2.5) < 1e-15 and abs(end - (2 * math.pi - 2.0)) < 1e-15, f"{SOLVER=}"
+    centre = s.center()
+    assert centre is not None and abs(wrap(centre) - wrap(0.5 * (start + end))) < 1e-15
+    empty = SwivelSet(np.zeros((0, 2)))
+    assert empty.is_empty and empty.widest() is None and empty.center() is None, f"{SOLVER=}"
+    full = SwivelSet(np.array([[-math.pi, math.pi]]))
+    assert full.center() == 0.0 and abs(full.total_length - 2 * math.pi) < 1e-15, f"{SOLVER=}"
+    with pytest.raises(ValueError):
+        SwivelSet(np.array([[1.0, 0.5]]))
+    with pytest.raises(ValueError):
+        SwivelSet(np.array([[0.0, 1.0], [0.5, 2.0]]))
+
+
+def test_trig_roots(rng: np.random.Generator) -> None:
+    k, c, s = rng.normal(size=(3, 10_000))
+    roots = trig_roots(k, c, s)
+    has = ~np.isnan(roots)
+    residual = np.abs(k[:, None] + c[:, None] * np.cos(roots) + s[:, None] * np.sin(roots))
+    assert residual[has].max() < ROOT, f"{SOLVER=}"
+    expected = np.abs(k) <= np.hypot(c, s)
+    assert (has.all(axis=1) == expected).all(), f"{SOLVER=} roots exist iff |k| <= hypot(c, s)"
+    assert np.isnan(trig_roots(1.0, 0.0, 0.0)).all(), f"{SOLVER=} constant equation"
+
+
+def test_vectorised_selection_matches_swivel_set() -> None:
+    breaks = np.array([[-math.pi, -2.0, 0.5, 1.0, 2.5, math.pi]])
+    flags = np.array([[True, False, True, False, True]])
+    centre, width = widest_centers(breaks, flags)
+    s = SwivelSet.from_gaps(breaks[0], flags[0])
+    assert abs(centre[0] - s.center()) < 1e-15, f"{SOLVER=}"  # type: ignore[operator]
+    assert abs(width[0] - (math.pi - 2.0 + math.pi - 2.5)) < 1e-12, f"{SOLVER=}"
+    point, _ = nearest_feasible(breaks, flags, np.array([0.0]))
+    assert abs(point[0] - (0.5 + 1e-7)) < 1e-15, f"{SOLVER=} nearest end moved inside"
+    point, _ = nearest_feasible(breaks, flags, np.array([0.7]))
+    assert abs(point[0] - 0.7) < 1e-15, f"{SOLVER=} a feasible swivel is kept"
+
+
+@pytest.mark.parametrize("name", ["human-left", "human-right"])
+def test_feasible_set_matches_dense_grid_and_ends_are_exact(
+    name: str, rng: np.random.Generator
+) -> None:
+    """Brute force on a grid agrees, and each interval end is a limit crossing to < 1e-7 rad."""
+    arm = load_arm(name)
+    q = arm.random_q(40, rng)
+    targets = arm.fk(q)
+    grid = np.linspace(-math.pi, math.pi, GRID)
+    for target, s in zip(targets, feasible_swivels(arm, targets), strict=True):
+        sol = all_solutions(arm, np.repeat(target[None], GRID, axis=0), grid)
+        on_grid = sol.valid.any(axis=1)
+        exact = np.asarray(s.contains(grid, tolerance=0.0))
+        assert (on_grid == exact).all(), (
+            f"{SOLVER=} {name=} grid disagrees at {grid[on_grid != exact]}"
+        )
+        ends = [e for e in s.intervals.ravel() if abs(abs(e) - math.pi) > 1e-12]
+        if not ends:
+            continue
+        probes = np.array([[e - END_PROBE, e + END_PROBE] for e in ends]).ravel()
+        sol = all_solutions(arm, np.repeat(target[None], probes.size, axis=0), probes)
+        feasible = sol.valid.any(axis=1).reshape(-1, 2)
+        assert (feasible[:, 0] != feasible[:, 1]).all(), f"{SOLVER=} {name=} inexact end"
+
+
+def test_sampling_would_miss_narrow_intervals(rng: np.random.Generator) -> None:
+    """Some human-arm targets have feasible sets narrower than a 1° grid step."""
+    arm = load_arm("human-left")
+    targets = arm.fk(arm.random_q(2000, rng))
+    lengths = np.array([s.total_length for s in feasible_swivels(arm, targets)])
+    assert (lengths < math.radians(1)).any() and (lengths > 0).all(), f"{SOLVER=}"
+
+
+def test_feasible_swivel_single(rng: np.random.Generator) -> None:
+    arm = load_arm("human-left")
+    q = arm.random_q(1, rng)[0]
+    s = feasible_swivel(arm, arm.fk(q))
+    assert s.contains(swivel_of(arm, q)), f"{SOLVER=}"
+    assert np.all(np.diff(s.intervals.ravel()) >= 0), f"{SOLVER=} sorted, disjoint"
