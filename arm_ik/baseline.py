@@ -42,10 +42,10 @@ def pinned_config(model: str) -> SweepConfig:
         model=model,
         solvers=("paper", "analytic", "dls"),
         targets=("joint", "grid"),
-        samples=400,
+        samples=1000,
         seed=2010,
         n_orientations=4,
-        chunk_size=400,
+        chunk_size=500,
         solver_options={"dls": {"time_budget": math.inf, "restarts": 4, "rng_seed": 0}},
     )
 
