@@ -21,8 +21,10 @@ def _baseline(model: str) -> dict:
 @pytest.mark.parametrize("model", MODELS)
 def test_accuracy_did_not_regress(model: str) -> None:
     regressions = compare(_baseline(model), measure(model))
-    assert not regressions, "accuracy regressed:\n" + "\n".join(map(str, regressions)) + (
-        "\nIf intended, run `python scripts/update_baselines.py` and commit the reviewed diff."
+    assert not regressions, (
+        "accuracy regressed:\n"
+        + "\n".join(map(str, regressions))
+        + ("\nIf intended, run `python scripts/update_baselines.py` and commit the reviewed diff.")
     )
 
 
