@@ -1,11 +1,11 @@
-"""Exact closed-form IK of any S-R-S arm: every branch for a swivel angle, and the feasible swivels.
+"""Exact closed-form IK of any S-R-S arm: feasible swivels, the solver, and plot data.
 
-For a target, the wrist centre fixes the elbow angle up to its sign (``q_4 = γ_4 ± δ``); the
-swivel ``φ`` (see :mod:`arm_ik.swivel` for its zero) fixes the shoulder rotation ``R_s(φ)`` and
-hence the wrist rotation ``R_w(φ)``; each spherical joint ``Rot(a, t1) Rot(b, t2) Rot(c, t3)``
-then has two solutions (``t2 = g ± δ``). Branch index ``4·e + 2·s + w`` with bits
-``e`` (elbow ``+δ``/``−δ``), ``s`` (shoulder), ``w`` (wrist), so 8 branches per swivel.
-Everything is vectorised over targets and swivel angles; per-arm constants come from
+The 8 branches at a given swivel angle are computed by :mod:`arm_ik.branches`
+(:func:`all_solutions`, re-exported here); the swivel parameterisation and the breakpoint
+equations live in :mod:`arm_ik.swivel`, the interval sets in :mod:`arm_ik.swivel_set`. This
+module finds the exact feasible swivel set of each target (one evaluation of each spherical
+joint per gap between its own breakpoints) and picks one limit-respecting solution per
+target (``solve(method="analytic")``). Per-arm constants come from
 :func:`arm_ik.srs.srs_geometry` (cached on the arm).
 """
 
@@ -13,268 +13,67 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from arm_ik.branches import (
+    N_BRANCHES,
+    BranchSolutions,
+    _angles,
+    _evaluate,
+    _joint_ok,
+    _violation,
+    _wrap_joint,
+    all_solutions,
+)
 from arm_ik.exceptions import InvalidInputError
 from arm_ik.model import LIMIT_TOLERANCE, Arm
 from arm_ik.pose import as_poses
 from arm_ik.solve import RawSolution, register_solver
-from arm_ik.srs import EulerAxes, SRSGeometry, srs_geometry
+from arm_ik.srs import SRSGeometry, srs_geometry
 from arm_ik.swivel import (
     REACH_TOLERANCE,
-    TWO_PI,
     SwivelFrames,
     SwivelSet,
     _cross,
     _dot,
-    breakpoints,
+    joint_roots,
     local_frame,
     nearest_feasible,
     select_elbows,
+    sorted_breaks,
     swivel_frames,
     widest_centers,
     world_frame,
     wrap,
 )
 
-EXIST_TOLERANCE = 1e-12
-"""Slack (dimensionless, on ``cos``) before a spherical-joint branch stops existing."""
+__all__ = [
+    "N_BRANCHES",
+    "BranchSolutions",
+    "SwivelProfile",
+    "all_solutions",
+    "feasible_swivel",
+    "feasible_swivels",
+    "solve_analytic",
+    "swivel_of",
+    "swivel_profile",
+]
+
 CHUNK = 1024
 """Targets processed at once by the feasible-swivel search (bounds memory use)."""
-N_BRANCHES = 8
+PACK_ABOVE = 0.85
+"""Fraction of real (not NaN-padded) gaps above which the padded layout is evaluated as is."""
 STATUS_TOO_FAR = "too_far"
 STATUS_TOO_CLOSE = "too_close"
 STATUS_WRIST_RANGE = "wrist_range"
 STATUS_NO_SWIVEL = "no_feasible_swivel"
-
-
-@dataclass(frozen=True)
-class BranchSolutions:
-    """All 8 closed-form branches of N targets at given swivel angles.
-
-    Attributes:
-        q: joint angles [rad], shape (N, 8, 7), always finite; each angle is the representative
-            in ``[lower − tol, lower − tol + 2π)`` (``tol`` = ``LIMIT_TOLERANCE``; a full-circle
-            joint keeps its atan2 value in ``[−π, π]``). Where a branch does not exist, the
-            closest configuration (clipped arccos) is returned.
-        exists: the branch exists (target reachable and both spherical joints can realise their
-            rotations), ignoring joint limits, shape (N, 8). Every existing branch reproduces
-            the target to rounding.
-        valid: the branch exists **and** is within the joint limits (± ``LIMIT_TOLERANCE``),
-            shape (N, 8).
-        swivel: the (wrapped) swivel angles used [rad], shape (N,).
-    """
-
-    q: NDArray[np.float64]
-    exists: NDArray[np.bool_]
-    valid: NDArray[np.bool_]
-    swivel: NDArray[np.float64]
-
-
-_SIGN = np.array([1.0, -1.0])
-
-
-def _euler(ax: EulerAxes, rc: NDArray[np.float64], rn: NDArray[np.float64]) -> tuple:
-    """Both solutions ``(t1, t2, t3)`` (each (…, 2)) and existence (…) of ``R = Rot·Rot·Rot``.
-
-    Args:
-        ax: the joint's axes.
-        rc: ``R c``, component-first, shape (3, …).
-        rn: ``R n``, component-first, shape (3, …).
-    """
-    a0, a1, a2 = (float(x) for x in ax.a)
-    acol = ax.a.reshape((3,) + (1,) * (rc.ndim - 1))
-    d = acol - rc
-    h_plus = 0.5 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - ax.m_plus)
-    d = acol + rc
-    h_minus = 0.5 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] - ax.m_minus)
-    exists = (h_plus >= -EXIST_TOLERANCE) & (h_minus >= -EXIST_TOLERANCE)
-    hp, hm = np.maximum(h_plus, 0.0), np.maximum(h_minus, 0.0)
-    y, x = 2.0 * np.sqrt(hp * hm), hm - hp
-    total = np.maximum(hp + hm, 1e-300)  # = 2ρ: cos δ = x / total, sin δ = y / total
-    t2 = ax.g + np.arctan2(y, x)[..., None] * _SIGN
-    cd, sd = (x / total)[..., None], (y / total)[..., None] * _SIGN
-    cg, sg = math.cos(ax.g), math.sin(ax.g)
-    ct, st = cg * cd - sg * sd, sg * cd + cg * sd
-    # t1 maps a × v2 onto a × Rc (both ⊥ a): exact even when both are tiny (aligned axes).
-    p = [ax.cross_v2[0, j] + ct * ax.cross_v2[1, j] + st * ax.cross_v2[2, j] for j in range(3)]
-    q0, q1, q2 = a1 * rc[2] - a2 * rc[1], a2 * rc[0] - a0 * rc[2], a0 * rc[1] - a1 * rc[0]
-    u0, u1, u2 = q1 * a2 - q2 * a1, q2 * a0 - q0 * a2, q0 * a1 - q1 * a0
-    num = p[0] * u0[..., None] + p[1] * u1[..., None] + p[2] * u2[..., None]
-    den = p[0] * q0[..., None] + p[1] * q1[..., None] + p[2] * q2[..., None]
-    norm = np.hypot(num, den)
-    tiny = norm < 1e-30
-    t1 = np.arctan2(num, den)
-    if tiny.any():  # exactly aligned axes: only t1 + t3 matters, t1 takes its default
-        t1 = np.where(tiny, ax.default_first, t1)
-        num = np.where(tiny, math.sin(ax.default_first), num)
-        den = np.where(tiny, math.cos(ax.default_first), den)
-        norm = np.where(tiny, 1.0, norm)
-    c1, s1 = den / norm, num / norm
-    # t3 from the residual Rot(b, −t2) Rot(a, −t1) R n, so R is reproduced whatever t1 is.
-    arn = a0 * rn[0] + a1 * rn[1] + a2 * rn[2]
-    cross = (a1 * rn[2] - a2 * rn[1], a2 * rn[0] - a0 * rn[2], a0 * rn[1] - a1 * rn[0])
-    y_n = 0.0
-    y_cn = 0.0
-    for j, aj in enumerate((a0, a1, a2)):
-        z = (arn * aj)[..., None] + c1 * (rn[j] - arn * aj)[..., None] - s1 * cross[j][..., None]
-        ns, cs = ax.n_split[:, j], ax.cn_split[:, j]
-        y_n = y_n + (ns[0] + ct * ns[1] + st * ns[2]) * z
-        y_cn = y_cn + (cs[0] + ct * cs[1] + st * cs[2]) * z
-    t3 = np.arctan2(y_cn, y_n)
-    return t1, t2, t3, exists
-
-
-def _wrap_joint(geom: SRSGeometry, t: NDArray[np.float64], j: int, atan2: bool) -> Any:
-    """Representative of ``t`` in ``[lower − tol, lower − tol + 2π)`` (atan2 output kept)."""
-    low = geom.lower[j] - LIMIT_TOLERANCE
-    if atan2 and low <= -math.pi and low + TWO_PI >= math.pi:
-        return t
-    return t - TWO_PI * np.floor((t - low) * (1.0 / TWO_PI))
-
-
-@dataclass(frozen=True)
-class _Angles:
-    """Branch angles before assembly: spherical joints (N, M, 2e, 2), elbow (N, 2e)."""
-
-    shoulder: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
-    wrist: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
-    q4: NDArray[np.float64]
-    exists: NDArray[np.bool_]  # (N, M, 2e): elbow, shoulder and wrist all exist
-
-
-def _angles(geom: SRSGeometry, fr: SwivelFrames, phi: NDArray[np.float64]) -> _Angles:
-    """Wrapped joint angles of every branch at swivel angles ``phi`` (N, M)."""
-    sh, wr = geom.shoulder, geom.wrist
-    c, s = np.cos(phi)[:, :, None], np.sin(phi)[:, :, None]
-    wh, rp, k = (x.T[:, :, None, None] for x in (fr.w_hat, fr.r_perp, fr.k))
-
-    def shoulder_vec(v: NDArray[np.float64]) -> NDArray[np.float64]:
-        lv = fr.frame_local[..., 0, :] * v[0] + fr.frame_local[..., 1, :] * v[1]
-        lv = lv + fr.frame_local[..., 2, :] * v[2]  # F_locᵀ v, (N, 2e, 3)
-        l0, l1, l2 = lv[:, None, :, 0], lv[:, None, :, 1], lv[:, None, :, 2]
-        return np.asarray(wh * l0 + rp * (l1 * c - l2 * s) + k * (l1 * s + l2 * c))
-
-    gmap = np.moveaxis(fr.wrist_map, 2, 0)[:, :, None]  # (3, N, 1, 2e, 3)
-
-    def wrist_vec(v: NDArray[np.float64]) -> NDArray[np.float64]:
-        t = fr.rotation @ (geom.rotation_tip_home.T @ v)
-        al = [_dot(t, x)[:, None, None] for x in (fr.w_hat, fr.r_perp, fr.k)]
-        v1, v2 = c * al[1] + s * al[2], c * al[2] - s * al[1]
-        return np.asarray(gmap[..., 0] * al[0] + gmap[..., 1] * v1 + gmap[..., 2] * v2)
-
-    t1, t2, t3, ex_s = _euler(sh, shoulder_vec(sh.c), shoulder_vec(sh.n))
-    t5, t6, t7, ex_w = _euler(wr, wrist_vec(wr.c), wrist_vec(wr.n))
-    shoulder = tuple(_wrap_joint(geom, t, j, j != 1) for j, t in enumerate((t1, t2, t3)))
-    wrist = tuple(_wrap_joint(geom, t, 4 + j, j != 1) for j, t in enumerate((t5, t6, t7)))
-    q4 = _wrap_joint(geom, fr.q4, 3, False)
-    return _Angles(shoulder, wrist, q4, fr.elbow_exists[:, None, :] & ex_s & ex_w)
-
-
-def _per_joint(geom: SRSGeometry, ang: _Angles, fn: Any) -> tuple:
-    """Sum of ``fn(angle, joint)`` over the bounded joints, per part (shoulder, elbow, wrist)."""
-    parts = []
-    for group, offset in ((ang.shoulder, 0), (ang.wrist, 4)):
-        total: Any = 0.0
-        for j, t in enumerate(group):
-            if geom.bounded[offset + j]:
-                total = total + fn(t, offset + j)
-        parts.append(total)
-    elbow = fn(ang.q4, 3) if geom.bounded[3] else 0.0
-    return parts[0], elbow, parts[1]
-
-
-def _valid(geom: SRSGeometry, ang: _Angles) -> NDArray[np.bool_]:
-    """Exists and within limits, shape (N, M, 8)."""
-    over = _per_joint(geom, ang, lambda t, j: t > geom.upper[j] + LIMIT_TOLERANCE)
-    ok_s, ok_e, ok_w = (~np.asarray(x, dtype=bool) for x in over)
-    n, m, e = ang.exists.shape
-    ok = ang.exists[..., None, None] & np.broadcast_to(ok_s, (n, m, e, 2))[..., None]
-    ok = ok & np.broadcast_to(ok_w, (n, m, e, 2))[..., None, :]
-    ok = ok & np.broadcast_to(ok_e, (n, e))[:, None, :, None, None]
-    return ok.reshape(n, m, 4 * e)
-
-
-def _violation(geom: SRSGeometry, ang: _Angles) -> NDArray[np.float64]:
-    """Total joint-limit violation [rad] plus 10 where the branch does not exist, (N, M, 8)."""
-
-    def over(t: NDArray[np.float64], j: int) -> Any:
-        return np.maximum(np.minimum(t - geom.upper[j], geom.lower[j] + TWO_PI - t), 0.0)
-
-    v_s, v_e, v_w = _per_joint(geom, ang, over)
-    n, m, e = ang.exists.shape
-    total = 10.0 * ~ang.exists[..., None, None] + np.broadcast_to(v_s, (n, m, e, 2))[..., None]
-    total = total + np.broadcast_to(v_w, (n, m, e, 2))[..., None, :]
-    total = total + np.broadcast_to(v_e, (n, e))[:, None, :, None, None]
-    return total.reshape(n, m, 4 * e)
-
-
-def _assemble(ang: _Angles) -> NDArray[np.float64]:
-    """Joint angles of the 8 branches, shape (N, M, 8, 7)."""
-    n, m, e = ang.exists.shape
-    q = np.empty((n, m, e, 2, 2, 7))
-    for j, t in enumerate(ang.shoulder):
-        q[..., j] = t[..., None]
-    q[..., 3] = ang.q4[:, None, :, None, None]
-    for j, t in enumerate(ang.wrist):
-        q[..., 4 + j] = t[..., None, :]
-    return q.reshape(n, m, 4 * e, 7)
-
-
-def _evaluate(geom: SRSGeometry, fr: SwivelFrames, phi: NDArray[np.float64]) -> tuple:
-    """``(q (N, M, 4E, 7), exists, valid (N, M, 4E))`` at swivel angles ``phi`` (N, M).
-
-    ``E`` is the number of elbow branches in ``fr`` (2 unless restricted by ``select_elbows``).
-    """
-    ang = _angles(geom, fr, phi)
-    n, m, e = ang.exists.shape
-    exists = np.broadcast_to(ang.exists[..., None, None], (n, m, e, 2, 2)).reshape(n, m, -1)
-    return _assemble(ang), exists, _valid(geom, ang)
-
-
-def _swivel_arg(swivel: ArrayLike, n: int) -> NDArray[np.float64]:
-    arr = np.asarray(swivel, dtype=np.float64)
-    if arr.ndim > 1 or (arr.ndim == 1 and arr.shape[0] != n):
-        raise InvalidInputError("swivel", f"a scalar or shape ({n},) [rad]", f"shape {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise InvalidInputError("swivel", "finite swivel angles [rad]", "NaN or inf")
-    return wrap(np.broadcast_to(arr, (n,)))
-
-
-def all_solutions(arm: Arm, targets: ArrayLike, swivel: ArrayLike) -> BranchSolutions:
-    """Every closed-form branch of each target at the given swivel angle.
-
-    Args:
-        arm: an S-R-S arm.
-        targets: ``transform_tip_to_root`` poses, shape (4, 4) or (N, 4, 4).
-        swivel: swivel angle(s) [rad], scalar or shape (N,); wrapped into ``[−π, π]``.
-
-    Returns:
-        The :class:`BranchSolutions`, always with a leading N axis (N = 1 for one pose).
-
-    Raises:
-        InvalidInputError, InvalidPoseError: bad targets or swivel.
-        NotSRSError: the arm is not S-R-S.
-    """
-    poses, _ = as_poses(targets)
-    n = poses.shape[0]
-    phi = _swivel_arg(swivel, n)
-    geom = srs_geometry(arm)
-    q = np.empty((n, N_BRANCHES, 7))
-    exists = np.empty((n, N_BRANCHES), dtype=bool)
-    valid = np.empty((n, N_BRANCHES), dtype=bool)
-    step = 4096
-    for i in range(0, n, step):
-        sl = slice(i, i + step)
-        qi, ei, vi = _evaluate(geom, swivel_frames(geom, poses[sl]), phi[sl, None])
-        q[sl], exists[sl], valid[sl] = qi[:, 0], ei[:, 0], vi[:, 0]
-    for arr in (q, exists, valid, phi):
-        arr.setflags(write=False)
-    return BranchSolutions(q=q, exists=exists, valid=valid, swivel=phi)
+_STATUS_NAMES = np.array(["ok", STATUS_NO_SWIVEL, STATUS_WRIST_RANGE, STATUS_TOO_CLOSE,
+                          STATUS_TOO_FAR])  # fmt: skip
+"""Status of each code returned by the chunks: 0 ok, 1–4 the failures."""
 
 
 def _rotate(axis: NDArray[np.float64], t: NDArray[np.float64], v: NDArray[np.float64]) -> Any:
@@ -313,25 +112,85 @@ class _Search:
     breaks: NDArray[np.float64]  # (N, K) sorted breakpoints, NaN-padded
     flags: NDArray[np.bool_]  # (N, K − 1) some branch valid in the gap
     exists_any: NDArray[np.bool_]  # (N,) some branch exists somewhere (limits ignored)
-    angles: _Angles  # branch angles at the gap midpoints
     frames: SwivelFrames  # the frames restricted to the searched elbow branches
     elbow: NDArray[np.int64]  # (N, E) original elbow index of each searched branch
+
+
+def _midpoints(breaks: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Gap midpoints (0 where padded) and whether the gap is real, shape (N, K − 1) each."""
+    mids = 0.5 * (breaks[:, :-1] + breaks[:, 1:])
+    real = ~np.isnan(mids)
+    return np.where(real, mids, 0.0), real
+
+
+def _gap_index(breaks: NDArray[np.float64], points: NDArray[np.float64]) -> NDArray[np.intp]:
+    """Index of the last gap of ``breaks`` (N, K) starting at or before ``points`` (N, M)."""
+    count = (breaks[:, None, :] <= points[:, :, None]).sum(axis=2)
+    return np.asarray(np.clip(count - 1, 0, breaks.shape[1] - 2))
+
+
+def _joint_ok_at_gaps(
+    geom: SRSGeometry, part: str, fr: SwivelFrames, breaks: NDArray[np.float64]
+) -> tuple[Any, Any, Any]:
+    """:func:`arm_ik.branches._joint_ok` at the real gap midpoints of ``breaks`` (N, K).
+
+    The gaps are NaN-padded to the chunk's largest count, real gaps first; only the real ones
+    are evaluated, flattened into one batch (unless nearly all are real).
+
+    Returns:
+        ``(ok (P, E), exists (P, E), start (N,))``: gap ``g`` of target ``i`` is row
+        ``start[i] + g``; ``ok`` is already reduced over the joint's two branches.
+    """
+    mids, real = _midpoints(breaks)
+    n, m = mids.shape
+    if real.mean() > PACK_ABOVE:
+        ok, ex = _joint_ok(geom, part, fr, mids)
+        return ok.any(axis=-1).reshape(n * m, -1), ex.reshape(n * m, -1), np.arange(n) * m
+    count = real.sum(axis=1)
+    start = np.cumsum(count) - count
+    target, gap = np.nonzero(real)
+    ok, ex = _joint_ok(geom, part, fr, mids[target, gap][:, None], rows=target)
+    return ok[:, 0].any(axis=-1), ex[:, 0], start
 
 
 def _feasibility(geom: SRSGeometry, fr: SwivelFrames) -> _Search:
     """Breakpoints and the feasibility of every gap between them.
 
-    Only the elbow branches within the elbow limits are searched (both if some target of the
-    chunk needs both).
+    The shoulder's angles depend only on the shoulder's equations, the wrist's only on the
+    wrist's, so each spherical joint is evaluated once per gap between *its own* breakpoints
+    (about half of all of them) and the results are combined on the merged gaps (a merged gap
+    of zero width — a double root — gets the flags of the gap to its right, so it never makes
+    an isolated point feasible). Only the elbow branches within the elbow limits are searched
+    (both if some target of the chunk needs both).
     """
     sub, elbow = select_elbows(geom, fr)
-    br = breakpoints(geom, sub)
-    mids = 0.5 * (br[:, :-1] + br[:, 1:])
-    real = ~np.isnan(mids)
-    ang = _angles(geom, sub, np.where(real, mids, 0.0))
-    flags = _valid(geom, ang).any(axis=-1) & real
-    exists_any = np.asarray((ang.exists.any(axis=-1) & real).any(axis=-1))
-    return _Search(br, flags, exists_any, ang, sub, elbow)
+    roots_s, roots_w = joint_roots(geom, sub)
+    br = sorted_breaks(np.concatenate([roots_s, roots_w], axis=1))
+    real = _midpoints(br)[1]
+    left = np.where(real, br[:, :-1], -math.pi)  # left end of each merged gap
+    elbow_ok = sub.elbow_exists
+    if geom.bounded[3]:
+        elbow_ok = elbow_ok & (
+            _wrap_joint(geom, sub.q4, 3, False) <= geom.upper[3] + LIMIT_TOLERANCE
+        )
+    valid = np.asarray(elbow_ok)[:, None, :]  # (N, 1, E), then (N, M, E)
+    exists = np.asarray(sub.elbow_exists)[:, None, :]
+    for part, roots in (("shoulder", roots_s), ("wrist", roots_w)):
+        own = sorted_breaks(roots)
+        ok, ex, start = _joint_ok_at_gaps(geom, part, sub, own)
+        # Own gap holding each merged gap: the one starting at or before the merged gap's
+        # left end (robust to merged gaps of zero width, whose midpoint is a breakpoint).
+        at = start[:, None] + _gap_index(own, left)  # (N, M) rows of ok and ex
+        valid = valid & ok[at]
+        exists = exists & ex[at]
+    flags = valid.any(axis=-1) & real
+    exists_any = np.asarray((exists.any(axis=-1) & real).any(axis=-1))
+    return _Search(br, flags, exists_any, sub, elbow)
+
+
+def _take(fr: SwivelFrames, idx: NDArray[np.intp]) -> SwivelFrames:
+    """The frames of the targets ``idx``."""
+    return SwivelFrames(**{f.name: getattr(fr, f.name)[idx] for f in fields(fr)})
 
 
 def feasible_swivels(arm: Arm, targets: ArrayLike) -> list[SwivelSet]:
@@ -404,10 +263,11 @@ def _solve_chunk(
     worst = np.zeros(n, dtype=np.int64)
     if not feasible.all():
         # Unsolvable targets: the gap and branch closest to feasible (finite, never NaN).
-        score = _violation(geom, found.angles)
-        score = np.where(np.isnan(br[:, 1:])[..., None], np.inf, score)
-        gap, worst = np.divmod(score.reshape(n, -1).argmin(axis=1), score.shape[-1])
-        phi = np.where(feasible, phi, mids[rows, gap])
+        bad = np.flatnonzero(~feasible)
+        score = _violation(geom, _angles(geom, _take(found.frames, bad), mids[bad]))
+        score = np.where(np.isnan(br[bad, 1:])[..., None], np.inf, score)
+        gap, worst[bad] = np.divmod(score.reshape(bad.size, -1).argmin(axis=1), score.shape[-1])
+        phi[bad] = mids[bad, gap]
     q, ok, branch = _pick(geom, found.frames, phi, seed)
     retry = feasible & ~ok
     if retry.any():
@@ -419,12 +279,10 @@ def _solve_chunk(
         q[retry], branch[retry] = q2[retry], b2[retry]
     branch = np.where(feasible, branch, worst)
     full = 4 * found.elbow[rows, branch // 4] + branch % 4  # index among all 8 branches
-    status = np.full(n, "ok", dtype=object)
-    status[~feasible] = STATUS_NO_SWIVEL
-    status[~feasible & ~found.exists_any] = STATUS_WRIST_RANGE
-    status[fr.distance < geom.reach_min - REACH_TOLERANCE] = STATUS_TOO_CLOSE
-    status[fr.distance > geom.reach_max + REACH_TOLERANCE] = STATUS_TOO_FAR
-    return q[rows, branch], status, wrap(phi), full
+    code = np.where(feasible, 0, np.where(found.exists_any, 1, 2)).astype(np.int8)
+    code[fr.distance < geom.reach_min - REACH_TOLERANCE] = 3
+    code[fr.distance > geom.reach_max + REACH_TOLERANCE] = 4
+    return q[rows, branch], code, wrap(phi), full
 
 
 @register_solver(
@@ -463,15 +321,15 @@ def solve_analytic(
         seeds = np.broadcast_to(arr, (n, 7))
     geom = srs_geometry(arm)
     q = np.empty((n, 7))
-    status = np.empty(n, dtype=object)
+    code = np.empty(n, dtype=np.int8)
     phi = np.empty(n)
     branch = np.empty(n, dtype=np.int64)
     for i in range(0, n, CHUNK):
         sl = slice(i, i + CHUNK)
         sd = None if seeds is None else seeds[sl]
-        q[sl], status[sl], phi[sl], branch[sl] = _solve_chunk(geom, arm, targets[sl], sd)
+        q[sl], code[sl], phi[sl], branch[sl] = _solve_chunk(geom, arm, targets[sl], sd)
     per = (time.perf_counter() - start) / n
-    return RawSolution(q=q, status=status.astype(str), solve_time=np.full(n, per),
+    return RawSolution(q=q, status=_STATUS_NAMES[code], solve_time=np.full(n, per),
                        iterations=np.zeros(n, dtype=np.int64),
                        details={"swivel": phi, "branch": branch})  # fmt: skip
 

@@ -1,4 +1,4 @@
-r"""The swivel angle: its parameterisation, and feasible swivel sets as unions of intervals.
+r"""The swivel angle: its parameterisation, and the breakpoints of feasible swivel sets.
 
 For a target, the wrist centre ``W`` is fixed; the shoulder rotation that puts the home
 shoulder→wrist vector ``x_4`` on ``w = W − S`` is ``R_s(φ) = F_w(φ) F_locᵀ`` with
@@ -21,29 +21,55 @@ so every joint-limit crossing and every branch birth/death is a root of
 * branch boundaries:        ``a·R(φ)c = k0 ± ρ``.
 
 Between consecutive roots no branch changes feasibility, so one evaluation per gap decides it.
+The shoulder's equations involve only ``R_s(φ)`` and the wrist's only ``R_w(φ)``;
+:func:`joint_roots` keeps them apart so that each joint is evaluated between its own roots.
+The interval sets themselves live in :mod:`arm_ik.swivel_set` (re-exported here).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from arm_ik.model import LIMIT_TOLERANCE
 from arm_ik.srs import EulerAxes, SRSGeometry, _rot
+from arm_ik.swivel_set import (
+    MIN_INTERVAL,
+    NUDGE,
+    TWO_PI,
+    SwivelSet,
+    nearest_feasible,
+    widest_centers,
+    wrap,
+)
+
+__all__ = [
+    "MIN_INTERVAL",
+    "NUDGE",
+    "REACH_TOLERANCE",
+    "TWO_PI",
+    "SwivelFrames",
+    "SwivelSet",
+    "affine_forms",
+    "breakpoints",
+    "joint_roots",
+    "local_frame",
+    "nearest_feasible",
+    "select_elbows",
+    "sorted_breaks",
+    "swivel_frames",
+    "trig_roots",
+    "widest_centers",
+    "world_frame",
+    "wrap",
+]
 
 REACH_TOLERANCE = 1e-12
 """Slack [m] on the shoulder–wrist distance before a target is too far or too close."""
-MIN_INTERVAL = 1e-12
-"""Feasible intervals shorter than this [rad] are not reported (isolated points)."""
-TWO_PI = 2.0 * math.pi
-
-
-def wrap(phi: ArrayLike) -> NDArray[np.float64]:
-    """Wrap angles [rad] into ``[−π, π]``."""
-    return np.asarray((np.asarray(phi, dtype=np.float64) + math.pi) % TWO_PI - math.pi)
 
 
 def _dot(x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -106,20 +132,49 @@ def world_frame(
     return w_hat, r_perp, _cross(w_hat, r_perp)
 
 
+def _unit3(v: list[Any], fallback: NDArray[np.float64]) -> list[Any]:
+    """Normalise a vector given as 3 component arrays (``fallback`` where it is ~0)."""
+    norm = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    small = norm < 1e-12
+    if small.any():
+        norm[small] = 1.0
+        inv = 1.0 / norm
+        return [np.where(small, f, x * inv) for x, f in zip(v, fallback, strict=True)]
+    inv = 1.0 / norm
+    return [x * inv for x in v]
+
+
+def _perp3(v: list[Any], unit: list[Any]) -> list[Any]:
+    d = v[0] * unit[0] + v[1] * unit[1] + v[2] * unit[2]
+    return [x - d * u for x, u in zip(v, unit, strict=True)]
+
+
+def _local_parts(geom: SRSGeometry, c: Any, s: Any) -> tuple[list[Any], list[Any], list[Any]]:
+    """Columns ``x̂_4, ê, x̂_4 × ê`` of ``F_loc`` as component arrays, from ``cos q_4, sin q_4``."""
+    base, perp, cross = geom.elbow_split
+    x_hat = _unit3([base[j] + c * perp[j] + s * cross[j] for j in range(3)], geom.reference)
+    ec = geom.elbow_cross
+    e = _perp3([np.full_like(c, ec[j]) for j in range(3)], x_hat)
+    straight = e[0] * e[0] + e[1] * e[1] + e[2] * e[2] < 1e-18  # elbow on the S–W line
+    if straight.any():
+        alt = _perp3([np.full_like(c, geom.elbow_axis[j]) for j in range(3)], x_hat)
+        e = [np.where(straight, a, x) for a, x in zip(alt, e, strict=True)]
+    e = _unit3(e, geom.reference)
+    e = _unit3(_perp3(e, x_hat), geom.reference)  # twice: exactly ⊥ x̂_4 near straight
+    f = [x_hat[1] * e[2] - x_hat[2] * e[1], x_hat[2] * e[0] - x_hat[0] * e[2],
+         x_hat[0] * e[1] - x_hat[1] * e[0]]  # fmt: skip
+    return x_hat, e, f
+
+
 def local_frame(geom: SRSGeometry, q4: NDArray[np.float64]) -> NDArray[np.float64]:
     """``F_loc(q_4)`` with columns ``x̂_4, ê, x̂_4 × ê``, shape (…, 3, 3)."""
-    base, perp, cross = geom.elbow_split
-    c, s = np.cos(q4)[..., None], np.sin(q4)[..., None]
-    x4 = base + c * perp + s * cross
-    x_hat = _normalize(x4, geom.reference)
-    e = _perp(np.broadcast_to(geom.elbow_cross, x_hat.shape), x_hat)
-    straight = _dot(e, e) < 1e-18  # elbow point on the shoulder–wrist line
-    if straight.any():
-        alt = _perp(np.broadcast_to(geom.elbow_axis, x_hat.shape), x_hat)
-        e = np.where(straight[..., None], alt, e)
-    e = _normalize(e, geom.reference)
-    e = _normalize(_perp(e, x_hat), geom.reference)  # twice: exactly ⊥ x̂_4 near straight
-    return np.stack([x_hat, e, _cross(x_hat, e)], axis=-1)
+    q4 = np.asarray(q4, dtype=np.float64)
+    cols = _local_parts(geom, np.cos(q4), np.sin(q4))
+    out = np.empty((*q4.shape, 3, 3))
+    for i, col in enumerate(cols):
+        for j in range(3):
+            out[..., j, i] = col[j]
+    return out
 
 
 def swivel_frames(geom: SRSGeometry, poses: NDArray[np.float64]) -> SwivelFrames:
@@ -132,19 +187,27 @@ def swivel_frames(geom: SRSGeometry, poses: NDArray[np.float64]) -> SwivelFrames
     h_far = np.maximum(a_sq + rho4 - d_sq, 0.0)
     h_close = np.maximum(d_sq - (a_sq - rho4), 0.0)
     delta = np.arctan2(2.0 * np.sqrt(h_far * h_close), h_close - h_far)
-    q4 = gamma4 + np.stack([delta, -delta], axis=1)
+    q4 = np.empty((dist.shape[0], 2))
+    np.add(gamma4, delta, out=q4[:, 0])
+    np.subtract(gamma4, delta, out=q4[:, 1])
     exists = (dist <= math.sqrt(a_sq + rho4) + REACH_TOLERANCE) & (
         dist >= math.sqrt(max(a_sq - rho4, 0.0)) - REACH_TOLERANCE)  # fmt: skip
     w_hat, r_perp, k = world_frame(geom, w)
-    floc = local_frame(geom, q4)
-    axis = geom.elbow_axis
-    c, s = np.cos(q4)[..., None, None], np.sin(q4)[..., None, None]
-    par = axis[:, None] * np.einsum("i,...ij->...j", axis, floc)[..., None, :]
-    axf = np.swapaxes(_cross(axis, np.swapaxes(floc, -1, -2)), -1, -2)
-    wrist_map = par + c * (floc - par) - s * axf
+    c, s = np.cos(q4), np.sin(q4)
+    floc, gmap = np.empty((*q4.shape, 3, 3)), np.empty((*q4.shape, 3, 3))
+    om = [float(x) for x in geom.elbow_axis]
+    one_c = 1.0 - c
+    # G = Rot(ω_4, −q_4) F_loc, column by column: c v + (1 − c)(ω·v) ω − s ω × v.
+    for i, v in enumerate(_local_parts(geom, c, s)):
+        t = (om[0] * v[0] + om[1] * v[1] + om[2] * v[2]) * one_c
+        cross = (om[1] * v[2] - om[2] * v[1], om[2] * v[0] - om[0] * v[2],
+                 om[0] * v[1] - om[1] * v[0])  # fmt: skip
+        for j in range(3):
+            floc[..., j, i] = v[j]
+            gmap[..., j, i] = c * v[j] + om[j] * t - s * cross[j]
     return SwivelFrames(
         distance=dist, q4=q4, elbow_exists=np.repeat(exists[:, None], 2, axis=1),
-        w_hat=w_hat, r_perp=r_perp, k=k, frame_local=floc, wrist_map=wrist_map,
+        w_hat=w_hat, r_perp=r_perp, k=k, frame_local=floc, wrist_map=gmap,
         rotation=np.asarray(rot),
     )  # fmt: skip
 
@@ -246,7 +309,7 @@ def _coefficients(forms: tuple, vec: NDArray[np.float64], const: NDArray[np.floa
 def trig_roots(k: ArrayLike, c: ArrayLike, s: ArrayLike) -> NDArray[np.float64]:
     """Roots in ``[−π, π]`` of ``k + c cos φ + s sin φ = 0``, shape (…, 2), NaN where none."""
     k_, c_, s_ = (np.asarray(x, dtype=np.float64) for x in (k, c, s))
-    amp = np.hypot(c_, s_)
+    amp = np.sqrt(c_ * c_ + s_ * s_)
     with np.errstate(divide="ignore", invalid="ignore"):
         x = -k_ / amp
     ok = (amp > 1e-14) & (np.abs(x) <= 1.0 + 1e-12)
@@ -256,165 +319,36 @@ def trig_roots(k: ArrayLike, c: ArrayLike, s: ArrayLike) -> NDArray[np.float64]:
     return np.where(ok[..., None], roots, np.nan)
 
 
-def breakpoints(geom: SRSGeometry, fr: SwivelFrames) -> NDArray[np.float64]:
-    """Sorted swivel breakpoints [rad] per target, from −π to π, NaN-padded, shape (N, K)."""
+def joint_roots(
+    geom: SRSGeometry, fr: SwivelFrames
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Breakpoint roots [rad] of the shoulder's and of the wrist's equations, unsorted.
+
+    Returns:
+        ``(shoulder, wrist)``, shapes (N, K_s) and (N, K_w), NaN where a root does not exist.
+    """
     forms = affine_forms(geom, fr)
     n = fr.distance.shape[0]
-    roots = [np.repeat(np.array([[-math.pi, math.pi]]), n, axis=0)]
+    out = []
     for joint, ax in (("shoulder", geom.shoulder), ("wrist", geom.wrist)):
         vec_c, const_c, vec_a, const_a = _equations(geom, ax)
+        roots = [np.empty((n, 0))]
         for form, vec, const in ((forms[f"{joint}_c"], vec_c, const_c),
                                  (forms[f"{joint}_a"], vec_a, const_a)):  # fmt: skip
             if vec.shape[1]:
                 roots.append(trig_roots(*_coefficients(form, vec, const)).reshape(n, -1))
-    out = np.sort(np.concatenate(roots, axis=1), axis=1)
+        out.append(np.concatenate(roots, axis=1))
+    return out[0], out[1]
+
+
+def sorted_breaks(roots: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Roots (N, K) sorted between −π and π, NaN-padded, all-NaN columns dropped."""
+    ends = np.broadcast_to(np.array([-math.pi, math.pi]), (roots.shape[0], 2))
+    out = np.sort(np.concatenate([ends, roots], axis=1), axis=1)
     keep = ~np.isnan(out).all(axis=0)
     return np.asarray(out[:, keep])
 
 
-# --------------------------------------------------------------------------- interval sets
-
-
-@dataclass(frozen=True)
-class SwivelSet:
-    """A union of closed swivel intervals [rad], sorted, disjoint, within ``[−π, π]``.
-
-    An interval that crosses ±π is stored as two pieces, ``[b, π]`` and ``[−π, a]``.
-
-    Attributes:
-        intervals: ``(start, end)`` rows [rad], shape (K, 2); K = 0 when nothing is feasible.
-    """
-
-    intervals: NDArray[np.float64]
-
-    def __post_init__(self) -> None:
-        arr = np.array(self.intervals, dtype=np.float64).reshape(-1, 2)
-        if not np.isfinite(arr).all() or (arr[:, 1] < arr[:, 0]).any():
-            raise ValueError("intervals must be finite (start, end) rows with start <= end")
-        if (arr < -math.pi - 1e-9).any() or (arr > math.pi + 1e-9).any():
-            raise ValueError("intervals must lie within [-pi, pi]")
-        if (np.diff(arr.ravel()) < 0).any():
-            raise ValueError("intervals must be sorted and disjoint")
-        arr.setflags(write=False)
-        object.__setattr__(self, "intervals", arr)
-
-    @classmethod
-    def from_gaps(cls, breaks: NDArray[np.float64], flags: NDArray[np.bool_]) -> SwivelSet:
-        """Merge the feasible gaps between sorted breakpoints (K,) with flags (K − 1,)."""
-        rows: list[list[float]] = []
-        for lo, hi, ok in zip(breaks[:-1], breaks[1:], flags, strict=True):
-            if not ok or not hi - lo > 0:
-                continue
-            if rows and lo - rows[-1][1] <= MIN_INTERVAL:
-                rows[-1][1] = float(hi)
-            else:
-                rows.append([float(lo), float(hi)])
-        kept = [r for r in rows if r[1] - r[0] >= MIN_INTERVAL]
-        return cls(np.array(kept, dtype=np.float64).reshape(-1, 2))
-
-    def __len__(self) -> int:
-        return int(self.intervals.shape[0])
-
-    @property
-    def is_empty(self) -> bool:
-        """Whether no swivel angle is feasible."""
-        return len(self) == 0
-
-    @property
-    def total_length(self) -> float:
-        """Total length [rad] of the feasible set."""
-        return float(np.sum(self.intervals[:, 1] - self.intervals[:, 0]))
-
-    def contains(self, phi: ArrayLike, tolerance: float = 1e-9) -> bool | NDArray[np.bool_]:
-        """Whether swivel angles ``phi`` [rad] (wrapped first) lie in the set (± tolerance)."""
-        p = wrap(phi)
-        lo, hi = self.intervals[:, 0] - tolerance, self.intervals[:, 1] + tolerance
-        inside = np.zeros(p.shape, dtype=bool)
-        for shift in (0.0, TWO_PI, -TWO_PI):
-            q = (p + shift)[..., None]
-            inside |= ((q >= lo) & (q <= hi)).any(axis=-1)
-        return bool(inside) if inside.ndim == 0 else inside
-
-    def widest(self) -> tuple[float, float] | None:
-        """The widest interval ``(start, end)`` [rad], joining pieces across ±π.
-
-        Returns:
-            ``None`` for an empty set; ``end`` may exceed π for an interval crossing ±π.
-        """
-        if self.is_empty:
-            return None
-        rows = [(float(r[0]), float(r[1])) for r in self.intervals]
-        if len(rows) > 1 and rows[0][0] <= -math.pi + MIN_INTERVAL and (
-            rows[-1][1] >= math.pi - MIN_INTERVAL):  # fmt: skip
-            rows = [(rows[-1][0], rows[0][1] + TWO_PI), *rows[1:-1]]
-        return max(rows, key=lambda r: r[1] - r[0])
-
-    def center(self) -> float | None:
-        """Middle [rad] of :meth:`widest`, wrapped into ``[−π, π]`` (``0`` for the full circle)."""
-        best = self.widest()
-        if best is None:
-            return None
-        if best[1] - best[0] >= TWO_PI - MIN_INTERVAL:
-            return 0.0
-        return float(wrap(0.5 * (best[0] + best[1])))
-
-
-def widest_centers(
-    breaks: NDArray[np.float64], flags: NDArray[np.bool_]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Vectorised :meth:`SwivelSet.center`: ``(center, width)`` [rad] per row, shape (N,).
-
-    Args:
-        breaks: sorted breakpoints from −π to π, NaN-padded, shape (N, K).
-        flags: feasibility of each gap, shape (N, K − 1).
-    """
-    width = np.nan_to_num(np.diff(breaks, axis=1), nan=0.0)
-    feasible = flags & (width > 0)
-    joined = feasible | (width < MIN_INTERVAL)
-    w2 = np.concatenate([width, width], axis=1)
-    f2 = np.concatenate([joined, joined], axis=1)
-    total = np.cumsum(w2, axis=1)
-    reset = np.maximum.accumulate(np.where(f2, 0.0, total), axis=1)
-    run = np.where(f2, total - reset, 0.0)
-    best = np.argmax(run, axis=1)
-    rows = np.arange(breaks.shape[0])
-    size = np.minimum(run[rows, best], TWO_PI)
-    starts = np.concatenate([breaks[:, :-1], breaks[:, :-1] + TWO_PI], axis=1)
-    end = starts[rows, best] + w2[rows, best]
-    centre = np.where(size >= TWO_PI - MIN_INTERVAL, 0.0, wrap(end - 0.5 * size))
-    return np.asarray(np.nan_to_num(centre)), np.where(feasible.any(axis=1), size, 0.0)
-
-
-NUDGE = 1e-7
-"""How far [rad] inside a feasible interval a clamped swivel is placed."""
-
-
-def nearest_feasible(
-    breaks: NDArray[np.float64], flags: NDArray[np.bool_], phi: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The feasible swivel closest to ``phi`` (circular distance) and its gap's midpoint.
-
-    Args:
-        breaks: sorted breakpoints, shape (N, K).
-        flags: gap feasibility, shape (N, K − 1).
-        phi: wanted swivel angles [rad], shape (N,).
-
-    Returns:
-        ``(point, midpoint)`` [rad], shape (N,) each; ``phi`` itself when feasible, else the
-        nearest end of a feasible gap moved :data:`NUDGE` inside.
-    """
-    lo, hi = breaks[:, :-1], breaks[:, 1:]
-    width = np.nan_to_num(hi - lo, nan=0.0)
-    ok = flags & (width > 0)
-    p = wrap(phi)[:, None]
-    inside = ok & (lo <= p) & (p <= hi)
-    d_lo, d_hi = np.abs(wrap(p - lo)), np.abs(wrap(p - hi))
-    dist = np.where(inside, 0.0, np.minimum(d_lo, d_hi))
-    dist = np.where(ok, np.nan_to_num(dist, nan=np.inf), np.inf)
-    j = np.argmin(dist, axis=1)
-    rows = np.arange(breaks.shape[0])
-    nudge = np.minimum(NUDGE, 0.5 * width[rows, j])
-    lo_j, hi_j = lo[rows, j], hi[rows, j]
-    point = np.where(d_lo[rows, j] <= d_hi[rows, j], lo_j + nudge, hi_j - nudge)
-    point = np.where(inside[rows, j], p[:, 0], point)
-    return np.nan_to_num(point), np.nan_to_num(0.5 * (lo_j + hi_j))
+def breakpoints(geom: SRSGeometry, fr: SwivelFrames) -> NDArray[np.float64]:
+    """Sorted swivel breakpoints [rad] per target, from −π to π, NaN-padded, shape (N, K)."""
+    return sorted_breaks(np.concatenate(joint_roots(geom, fr), axis=1))

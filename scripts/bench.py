@@ -4,10 +4,14 @@ Sections (``--section``, default ``all``):
 
 * ``fk``: one ``pin.framesForwardKinematics`` call from Python (the unit of every ratio);
 * ``analytic``: (a) ``all_solutions`` (8 branches at a given swivel) per pose ÷ FK call;
-* ``solve``: (b) ``solve(method="analytic")`` per pose (feasible-swivel search, choice of
-  branch and Pinocchio-FK verification included) ÷ FK call, for both policies;
-* ``dls``: (c) DLS per pose ÷ analytic per pose, DLS timed by ``scripts/bench_dls.run``
-  (TRAC-IK protocol) when that script is present, else by ``solve(method="dls")``.
+* ``solve``: (b) ``solve(method="analytic")`` per pose ÷ FK call, for both policies: the
+  solver's own time (feasible-swivel search and choice of branch; the ratio), and the wall
+  time with the entry's Pinocchio-FK verification (printed below it);
+* ``dls``: (c) DLS per pose ÷ analytic per pose (``policy="center"``, solver time), DLS timed
+  by ``scripts/bench_dls.run`` (TRAC-IK protocol) on the **tuned preset with restarts**, seeded
+  at the middle of the limits, when that script is present, else by ``solve(method="dls")``.
+
+Each arm's section ends with the three ratios, labelled with their goals.
 
 Timings are the best of ``--repeat`` runs (the machine is shared). Usage::
 
@@ -81,18 +85,27 @@ def _load_bench_dls() -> Any | None:
     return module
 
 
+DLS_PRESET = "tuned"
+"""The DLS row of ratio (c): the tuned preset **with** random restarts, seeded at mid-limits."""
+
+
 def dls_time_per_pose(name: str, n: int) -> tuple[float, str]:
     """Mean DLS time per target [s] and how it was measured."""
     bench_dls = _load_bench_dls()
     if bench_dls is not None and hasattr(bench_dls, "run"):
-        variants = [v for v in bench_dls.VARIANTS if v.label == "tuned"] or bench_dls.VARIANTS
+        variants = [v for v in bench_dls.VARIANTS if v.label == DLS_PRESET and v.restarts]
+        if not variants:
+            raise SystemExit(f"bench_dls.VARIANTS has no {DLS_PRESET!r} variant with restarts")
         rows = bench_dls.run([name], n, seed=SEED, progress=False, variants=variants[:1])
-        mid = [r for r in rows if r.get("seed") == "mid"] or rows
-        return float(mid[0]["mean_ms"]) * 1e-3, f"bench_dls.run({variants[0].label}, seed=mid)"
+        mid = [r for r in rows if r["seed"] == "mid" and r["restarts"]]
+        return float(mid[0]["mean_ms"]) * 1e-3, (
+            f"bench_dls.run: preset {DLS_PRESET} with restarts, seed=mid, "
+            f"success {mid[0]['success']:.1f}%"
+        )
     arm = arm_ik.load_arm(name)
     _, targets = _targets(arm, n)
-    res = arm_ik.solve(arm, targets, "dls")
-    return float(np.mean(res.solve_time)), 'solve(method="dls") defaults'
+    res = arm_ik.solve(arm, targets, "dls", preset=DLS_PRESET)
+    return float(np.mean(res.solve_time)), f'solve(method="dls", preset={DLS_PRESET!r})'
 
 
 def _time_solve(arm: arm_ik.Arm, targets: np.ndarray, policy: str, repeat: int) -> tuple:
@@ -108,39 +121,47 @@ def _time_solve(arm: arm_ik.Arm, targets: np.ndarray, policy: str, repeat: int) 
     return wall, solver, rate
 
 
-def bench_arm(name: str, want: set[str], args: argparse.Namespace) -> None:
-    """Print the sections in ``want`` for one arm."""
+def bench_arm(name: str, want: set[str], args: argparse.Namespace) -> dict[str, float]:
+    """Print the sections in ``want`` for one arm; return the three ratios measured."""
     arm = arm_ik.load_arm(name)
     fk = fk_call_time(arm, args.repeat)
+    ratios: dict[str, float] = {}
     print(f"\n## {name}\nFK call (pin.framesForwardKinematics from Python): {fk * 1e6:.3f} µs")
     if "analytic" in want:
         q, targets = _targets(arm, args.n)
         phi = swivel_of(arm, q)
         all_solutions(arm, targets[:10], phi[:10])  # geometry cached before timing
         t = _best(lambda: all_solutions(arm, targets, phi), args.repeat) / args.n
-        print(f"(a) all_solutions, {args.n} targets, 8 branches: {t * 1e6:.3f} µs/pose"
-              f" = {t / fk:.2f} FK calls (goal <= 1)")  # fmt: skip
-    if not want & {"solve", "dls"}:
-        return
-    _, targets = _targets(arm, args.n_solve)
-    analytic_per_pose = np.inf
-    for policy in ("center", "seed"):
-        wall, solver_t, rate = _time_solve(arm, targets, policy, args.repeat)
-        if policy == "center":
-            analytic_per_pose = solver_t
-        if "solve" in want:
-            print(f"(b) solve(analytic, policy={policy}), {args.n_solve} targets: "
-                  f"{wall * 1e6:.1f} µs/pose incl. FK verification = {wall / fk:.1f} FK calls; "
-                  f"solver alone {solver_t * 1e6:.1f} µs = {solver_t / fk:.1f} FK calls; "
-                  f"success {rate:.2f}%")  # fmt: skip
-    if "dls" in want:
-        if "dls" not in arm_ik.SOLVERS:
-            print("(c) DLS: not registered")
-            return
-        dls, how = dls_time_per_pose(name, args.n_dls)
-        print(f"(c) DLS {dls * 1e3:.3f} ms/pose [{how}, {args.n_dls} targets] ÷ analytic "
-              f"{analytic_per_pose * 1e6:.1f} µs/pose = {dls / analytic_per_pose:.0f} "
-              "(goal >= 10000)")  # fmt: skip
+        ratios["a"] = t / fk
+        print(f"all_solutions, {args.n} targets, 8 branches: {t * 1e6:.3f} µs/pose")
+    if want & {"solve", "dls"}:
+        _, targets = _targets(arm, args.n_solve)
+        analytic_per_pose = np.inf
+        for policy in ("center", "seed"):
+            wall, solver_t, rate = _time_solve(arm, targets, policy, args.repeat)
+            if policy == "center":
+                analytic_per_pose = solver_t
+                ratios["b"] = solver_t / fk
+                ratios["b_wall"] = wall / fk
+            if "solve" in want:
+                print(f"solve(analytic, policy={policy}), {args.n_solve} targets: solver alone "
+                      f"{solver_t * 1e6:.2f} µs/pose = {solver_t / fk:.2f} FK calls; with the "
+                      f"entry's FK verification {wall * 1e6:.2f} µs/pose = {wall / fk:.2f} FK "
+                      f"calls; success {rate:.2f}%")  # fmt: skip
+        if "dls" in want and "dls" in arm_ik.SOLVERS:
+            dls, how = dls_time_per_pose(name, args.n_dls)
+            ratios["c"] = dls / analytic_per_pose
+            print(f"DLS {dls * 1e3:.3f} ms/pose [{how}, {args.n_dls} targets]")
+    labels = {
+        "a": "(a) all_solutions per pose ÷ FK call             (goal <= 1)",
+        "b": "(b) solve(analytic, center) per pose ÷ FK call   (as small as possible)",
+        "b_wall": "    the same with the entry's FK verification",
+        "c": "(c) DLS per pose ÷ solve(analytic, center)       (goal >= 10000)",
+    }
+    for key, label in labels.items():
+        if key in ratios:
+            print(f"{label}: {ratios[key]:.2f}")
+    return ratios
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -14,6 +14,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import arm_ik
+from arm_ik import analytic, branches
 from arm_ik.analytic import (
     all_solutions,
     feasible_swivel,
@@ -25,6 +26,7 @@ from arm_ik.dh import Convention, DHRow, DHTable, transform_from_xyz_rpy
 from arm_ik.exceptions import ArmIKError, InvalidInputError, InvalidPoseError, NotSRSError
 from arm_ik.model import Arm, arm_from_dh, load_arm
 from arm_ik.pose import orientation_error, position_error
+from arm_ik.swivel import swivel_frames
 
 # Named tolerances and sizes of this module, in one place.
 POSITION = 1e-10  # [m] every returned branch vs its target (Pinocchio FK)
@@ -373,6 +375,13 @@ def test_random_srs_tables(table: DHTable, seed: int) -> None:
     q = arm.random_q(200, rng)
     _check_accuracy_and_completeness(arm, q, singular_margin=SINGULAR_MARGIN)
     phi = swivel_of(arm, q[:20])
+    # The per-joint search agrees with all 8 branches evaluated at every merged gap.
+    found = analytic._feasibility(geom, swivel_frames(geom, arm.fk(q[:20])))
+    mids = 0.5 * (found.breaks[:, :-1] + found.breaks[:, 1:])
+    wide = np.diff(found.breaks, axis=1) > 0  # zero-width gaps belong to no interval
+    direct = branches._valid(geom, branches._angles(geom, found.frames, np.where(wide, mids, 0)))
+    same = found.flags == (direct.any(axis=-1) & wide)
+    assert same[wide].all(), f"{SOLVER=} search flags"
     sets = feasible_swivels(arm, arm.fk(q[:20]))
     assert all(s.contains(p, tolerance=CONTAINS) for s, p in zip(sets, phi, strict=True)), (
         f"{SOLVER=} {table.convention=}")  # fmt: skip

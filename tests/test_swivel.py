@@ -7,9 +7,18 @@ import math
 import numpy as np
 import pytest
 
+from arm_ik import analytic, branches
 from arm_ik.analytic import all_solutions, feasible_swivel, feasible_swivels, swivel_of
 from arm_ik.model import load_arm
-from arm_ik.swivel import SwivelSet, nearest_feasible, trig_roots, widest_centers, wrap
+from arm_ik.srs import srs_geometry
+from arm_ik.swivel import (
+    SwivelSet,
+    nearest_feasible,
+    swivel_frames,
+    trig_roots,
+    widest_centers,
+    wrap,
+)
 
 # Named tolerances and sizes of this module, in one place.
 ROOT = 1e-12  # residual of k + c cos φ + s sin φ at a returned root
@@ -101,3 +110,26 @@ def test_feasible_swivel_single(rng: np.random.Generator) -> None:
     s = feasible_swivel(arm, arm.fk(q))
     assert s.contains(swivel_of(arm, q)), f"{SOLVER=}"
     assert np.all(np.diff(s.intervals.ravel()) >= 0), f"{SOLVER=} sorted, disjoint"
+
+
+@pytest.mark.parametrize("name", ["paper", "human-left", "human-right"])
+@pytest.mark.parametrize("pack_above", [0.0, 2.0])
+def test_per_joint_search_matches_all_branches_at_every_gap(
+    name: str, pack_above: float, rng: np.random.Generator, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The search evaluates each spherical joint only between its own breakpoints (packed or
+    padded); its gap flags must equal evaluating all 8 branches at every merged gap."""
+    arm = load_arm(name)
+    geom = srs_geometry(arm)
+    targets = arm.fk(arm.random_q(600, rng))
+    targets[300:, :3, 3] *= rng.uniform(0.3, 1.3, size=(300, 1))  # some unreachable
+    monkeypatch.setattr(analytic, "PACK_ABOVE", pack_above)
+    found = analytic._feasibility(geom, swivel_frames(geom, targets))
+    mids = 0.5 * (found.breaks[:, :-1] + found.breaks[:, 1:])
+    wide = np.diff(found.breaks, axis=1) > 0  # zero-width gaps belong to no interval
+    ang = branches._angles(geom, found.frames, np.where(wide, mids, 0.0))
+    flags = branches._valid(geom, ang).any(axis=-1) & wide
+    exists_any = (ang.exists.any(axis=-1) & wide).any(axis=-1)
+    assert (found.flags == flags)[wide].all(), f"{SOLVER=} {name=} {pack_above=} gap flags"
+    assert (found.exists_any == exists_any).all(), f"{SOLVER=} {name=} existence differs"
+    assert flags.any() and not flags.all(), f"{SOLVER=} {name=} the test must see both kinds"
