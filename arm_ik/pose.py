@@ -35,9 +35,15 @@ def as_poses(targets: ArrayLike, name: str = "targets") -> tuple[NDArray[np.floa
     finite = np.isfinite(arr).all(axis=(1, 2))
     if not finite.all():
         raise InvalidInputError(name, "finite values", f"NaN or inf at index {np.argmin(finite)}")
-    rot = arr[:, :3, :3]
-    gram = np.abs(np.einsum("nji,njk->nik", rot, rot) - np.eye(3)).max(axis=(1, 2))
-    det = np.linalg.det(rot)
+    # Column by column on (N,) arrays: about twice as fast as einsum + det on tiny axes.
+    c0, c1, c2 = arr[:, :3, 0].T, arr[:, :3, 1].T, arr[:, :3, 2].T
+    gram = np.max(np.abs([
+        (c0 * c0).sum(0) - 1.0, (c1 * c1).sum(0) - 1.0, (c2 * c2).sum(0) - 1.0,
+        (c0 * c1).sum(0), (c0 * c2).sum(0), (c1 * c2).sum(0),
+    ]), axis=0)  # fmt: skip
+    cross = np.stack([c0[1] * c1[2] - c0[2] * c1[1], c0[2] * c1[0] - c0[0] * c1[2],
+                      c0[0] * c1[1] - c0[1] * c1[0]])  # fmt: skip
+    det = (cross * c2).sum(0)
     bad = (gram > ORTHONORMAL_TOLERANCE) | (det < 0)
     if bad.any():
         i = int(np.argmax(bad))
