@@ -10,7 +10,8 @@ judges every solver registered with :func:`arm_ik.solve`: the paper's algorithm 
 
 from arm_ik.analytic import BranchSolutions, all_solutions, feasible_swivel, swivel_of
 from arm_ik.case_study import CASE_STUDY, case_study_report
-from arm_ik.dh import Convention, DHRow, DHTable, load_dh
+from arm_ik.dh import Convention, DHRow, DHTable
+from arm_ik.dh_file import load_dh
 from arm_ik.dls import DLSOptions, solve_dls
 from arm_ik.exceptions import (
     ArmIKError,

@@ -12,7 +12,7 @@ import numpy as np
 from tqdm import tqdm
 
 from arm_ik import sweep
-from arm_ik.dh import load_dh
+from arm_ik.dh_file import load_dh
 from arm_ik.exceptions import ArmIKError, InvalidInputError
 from arm_ik.model import BUILTIN_MODELS, load_arm
 from arm_ik.urdf import urdf_from_dh

@@ -17,7 +17,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from arm_ik.dh import DHTable, load_dh
+from arm_ik.dh import DHTable
+from arm_ik.dh_file import load_dh
 from arm_ik.exceptions import (
     ArmIKError,
     InvalidChainError,

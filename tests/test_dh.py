@@ -10,7 +10,7 @@ import pytest
 from tolerances import FK_AGREEMENT, TEXTBOOK
 
 from arm_ik import Convention, DHRow, DHTable, DHTableError, load_dh
-from arm_ik.dh import parse_angle
+from arm_ik.dh_file import parse_angle
 from arm_ik.model import models_dir
 
 PAPER_TOML = models_dir() / "paper_arm.toml"
