@@ -10,6 +10,7 @@ solver and is applied here, never by a solver about itself: the Pinocchio FK of 
 
 from __future__ import annotations
 
+import inspect
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -165,6 +166,24 @@ def judge(
     return success, status.astype(str), pos, ori
 
 
+def solver_options(method: str) -> dict[str, Any]:
+    """Keyword-only tuning options of a registered solver and their defaults."""
+    if method not in SOLVERS:
+        raise UnknownSolverError(method, list(SOLVERS))
+    params = inspect.signature(SOLVERS[method].function).parameters.values()
+    return {p.name: p.default for p in params if p.kind is inspect.Parameter.KEYWORD_ONLY}
+
+
+def _check_options(method: str, options: Mapping[str, Any]) -> None:
+    known = solver_options(method)
+    unknown = sorted(set(options) - set(known))
+    if unknown:
+        raise InvalidInputError(
+            unknown[0], f"an option of method '{method}' ({', '.join(known) or 'none'})",
+            "an unknown option",
+        )  # fmt: skip
+
+
 def solve(
     arm: Arm,
     targets: ArrayLike,
@@ -198,6 +217,7 @@ def solve(
                       ("orientation_tolerance", orientation_tolerance)):  # fmt: skip
         if not (np.isfinite(tol) and tol > 0):
             raise InvalidInputError(name, "a positive finite tolerance", repr(tol))
+    _check_options(method, options)
     poses, _ = as_poses(targets)
     start = time.perf_counter()
     raw = SOLVERS[method].function(arm, poses, **options)
