@@ -44,7 +44,13 @@ from arm_ik.exceptions import (
     UnsupportedArmError,
 )
 from arm_ik.model import Arm
-from arm_ik.solve import ORIENTATION_TOLERANCE, POSITION_TOLERANCE, SOLVERS, solve
+from arm_ik.solve import (
+    ORIENTATION_TOLERANCE,
+    POSITION_TOLERANCE,
+    SOLVERS,
+    solve,
+    solver_options,
+)
 from arm_ik.summary import summarise, summary_markdown
 from arm_ik.targets import TARGET_KINDS, TargetSet, grid_side, grid_targets, joint_targets
 
@@ -109,12 +115,9 @@ class SweepConfig:
         for name, options in self.solver_options.items():
             if name not in self.solvers:
                 raise InvalidInputError("solver_options", f"options of {self.solvers}", name)
-            known = inspect.signature(SOLVERS[name].function).parameters
-            if any(v.kind is v.VAR_KEYWORD for v in known.values()):
-                continue  # the solver checks its own options (TypeError, see _solve_chunk)
+            takes = list(solver_options(name))
             for key in options:
-                if key not in known or known[key].kind is not inspect.Parameter.KEYWORD_ONLY:
-                    takes = [p for p, v in known.items() if v.kind is v.KEYWORD_ONLY]
+                if key not in takes:
                     raise InvalidInputError(f"{name} option", f"one of {takes}", repr(key))
         bad = [t for t in self.targets if t not in TARGET_KINDS]
         if bad or not self.targets:
@@ -249,8 +252,7 @@ def _solver_params(name: str, options: Mapping[str, Any]) -> dict[str, Any]:
     gets the values of its preset.
     """
     spec = SOLVERS[name]
-    keywords = {p.name: p.default for p in inspect.signature(spec.function).parameters.values()
-                if p.kind is p.KEYWORD_ONLY and p.default is not p.empty}  # fmt: skip
+    keywords = {k: v for k, v in solver_options(name).items() if v is not inspect.Parameter.empty}
     params: dict[str, Any] = {
         "description": spec.description,
         "defaults": {k: _jsonable(v) for k, v in keywords.items()},
@@ -311,10 +313,6 @@ def _solve_chunk(arm: Arm, config: SweepConfig, ts: TargetSet, start: int, solve
         )
     except (UnsupportedArmError, NotSRSError):
         raise
-    except TypeError as err:
-        if not config.solver_options.get(solver):
-            raise
-        raise SweepError(f"solver '{solver}' rejects its options: {err}") from None
     except ArmIKError as err:
         raise SweepError(
             f"solver '{solver}' failed on model '{arm.name}': {err} (leave it out with --solvers)"
