@@ -13,6 +13,7 @@ through the shoulder centre.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -22,12 +23,13 @@ import pinocchio as pin
 import pyarrow as pa
 import pyarrow.parquet as pq
 from matplotlib.figure import Figure
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from arm_ik import analytic
+from arm_ik.exceptions import InvalidInputError
 from arm_ik.model import Arm
 from arm_ik.reach import ReachTask
-from arm_ik.solve import SOLVERS
+from arm_ik.solve import SOLVERS, STATUS_OK
 from arm_ik.targets import shoulder_centre
 
 ERROR_FLOOR = 1e-16
@@ -42,6 +44,9 @@ SLICES = {"sagittal": (0, 2, 1), "frontal": (1, 2, 0), "transverse": (0, 1, 2)}
 """Plane name → (horizontal axis, vertical axis, axis held at the shoulder), 0/1/2 = x/y/z."""
 _AXIS = "xyz"
 _STYLE = {"joint": "-", "grid": "--"}
+STATUS_POINTS = 5_000
+"""Targets drawn by :func:`plot_paper_statuses` (the first ones): enough to see the regions."""
+_STATUS_COLOURS = ("tab:blue", "tab:red", "tab:orange", "tab:purple", "tab:brown", "tab:gray")
 
 
 def save(fig: Figure, out_dir: str | Path, stem: str) -> list[Path]:
@@ -457,4 +462,64 @@ def plot_reach_swivel(
             entries.setdefault(label, handle)
     fig.legend(list(entries.values()), list(entries), loc="outside lower center", ncol=2,
                fontsize=8)  # fmt: skip
+    return fig
+
+
+def plot_paper_statuses(
+    targets_xyz: ArrayLike,
+    status: ArrayLike,
+    *,
+    ratio: float,
+    max_points: int = STATUS_POINTS,
+    title: str = "Judged status per target",
+) -> Figure:
+    r"""Judged status of each target in the root frame's x–z plane, with the line |z / x| = ratio.
+
+    Made for the printed algorithm (``method="paper"``) on the paper arm: its q3 is undefined
+    exactly where :math:`|t_{gz} / t_{gx}| > a_4 / a_3` (erratum E6), so ``ratio = a4 / a3``
+    draws the border of that region. Statuses are drawn most frequent first; ``"ok"`` (solved)
+    is green. The title counts the solved targets over all of them, not only those drawn.
+
+    Args:
+        targets_xyz: target positions [m] in the root frame, shape (N, 3).
+        status: the judged status of each target (``IKResult.status``), shape (N,).
+        ratio: slope of the dashed border lines :math:`z = \pm \mathrm{ratio} \cdot x` (> 0).
+        max_points: draw the first this many targets (> 0).
+        title: first line of the title; the second gives the solved count.
+
+    Raises:
+        InvalidInputError: on a wrong shape, non-finite positions or a bad ratio/max_points.
+    """
+    xyz = np.asarray(targets_xyz, dtype=np.float64)
+    labels = np.asarray(status).astype(str)
+    if xyz.ndim != 2 or xyz.shape[1] != 3 or not np.isfinite(xyz).all():
+        raise InvalidInputError("targets_xyz", "finite positions of shape (N, 3)", f"{xyz.shape}")
+    if labels.shape != (len(xyz),):
+        raise InvalidInputError("status", f"shape ({len(xyz)},)", f"{labels.shape}")
+    if not (math.isfinite(ratio) and ratio > 0):
+        raise InvalidInputError("ratio", "a finite number > 0", f"{ratio!r}")
+    if max_points <= 0:
+        raise InvalidInputError("max_points", "an integer > 0", f"{max_points!r}")
+    shown_xyz, shown = xyz[:max_points], labels[:max_points]
+    fig = Figure(figsize=(7.5, 5), layout="constrained")
+    ax = fig.subplots()
+    names, counts = np.unique(shown, return_counts=True)
+    others = iter(_STATUS_COLOURS)
+    for name in names[np.argsort(-counts, kind="stable")]:
+        mask = shown == name
+        colour = "tab:green" if name == STATUS_OK else next(others, "k")
+        ax.scatter(shown_xyz[mask, 0], shown_xyz[mask, 2], s=4, c=colour,
+                   label=f"{name} ({int(mask.sum()):,})")  # fmt: skip
+    lim = 1.02 * float(np.abs(shown_xyz[:, [0, 2]]).max(initial=0.0)) or 1.0
+    x = np.array([-lim, lim])
+    for sign in (1, -1):
+        ax.plot(x, sign * ratio * x, "k--", lw=1,
+                label=f"|t_gz / t_gx| = {ratio:g}" if sign > 0 else None)  # fmt: skip
+    ax.set(xlim=(-lim, lim), ylim=(-lim, lim), aspect="equal", xlabel="target $t_{gx}$ [m]",
+           ylabel="target $t_{gz}$ [m]")  # fmt: skip
+    solved = int(np.count_nonzero(labels == STATUS_OK))
+    ax.set_title(f"{title}: {solved:,} of {len(labels):,} solved\n(first {len(shown):,} drawn)",
+                 fontsize=10)  # fmt: skip
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1), fontsize=8, markerscale=3,
+              title="status (targets drawn)", title_fontsize=8)  # fmt: skip
     return fig

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from tolerances import AGREEMENT, ANALYTIC
 
 import arm_ik
 from arm_ik import analytic, branches
@@ -28,12 +29,7 @@ from arm_ik.model import Arm, arm_from_dh, load_arm
 from arm_ik.pose import orientation_error, position_error
 from arm_ik.swivel import swivel_frames
 
-# Named tolerances and sizes of this module, in one place.
-POSITION = 1e-10  # [m] every returned branch vs its target (Pinocchio FK)
-ORIENTATION = 1e-10  # [rad]
-TIGHT = 1e-13  # [m], [rad] near-singular stress tests (measured ~1e-15; catches lost digits)
-SAME_Q = 1e-8  # [rad] completeness: one branch equals the generating q (mod 2π)
-CONTAINS = 1e-9  # [rad] slack of SwivelSet.contains in completeness checks
+# Sizes of this module, in one place (tolerances: tests/tolerances.py).
 N_ACCURACY = 100_000  # random configurations per arm
 N_FEASIBLE_PAPER = 100_000
 N_FEASIBLE_HUMAN = 100_000
@@ -75,13 +71,17 @@ def _check_accuracy_and_completeness(
     expected = np.repeat(targets[:, None], 8, axis=1)[sol.exists]
     pos = position_error(expected, reached)
     ori = orientation_error(expected, reached)
-    assert pos.max() <= POSITION, f"{solver=} {arm.name=} position error {pos.max():.3g} m"
-    assert ori.max() <= ORIENTATION, f"{solver=} {arm.name=} orientation error {ori.max():.3g}"
+    assert pos.max() <= ANALYTIC.position, f"{solver=} {arm.name=} position error {pos.max():.3g} m"
+    assert ori.max() <= ANALYTIC.orientation, (
+        f"{solver=} {arm.name=} orientation error {ori.max():.3g}"
+    )
     regular = _regular(arm, q, singular_margin)
     dist = _wrapped_distance(sol.q, q[:, None, :])
     best = dist.argmin(axis=1)
     worst = dist.min(axis=1)[regular].max()
-    assert worst <= SAME_Q, f"{solver=} {arm.name=} misses the generating q by {worst:.3g} rad"
+    assert worst <= ANALYTIC.same_q, (
+        f"{solver=} {arm.name=} misses the generating q by {worst:.3g} rad"
+    )
     assert sol.valid[np.arange(len(q)), best].all(), f"{solver=} {arm.name=} marks q invalid"
 
 
@@ -103,7 +103,9 @@ def test_feasible_swivel_contains_generating_swivel(
     q = arm.random_q(count, rng)
     phi = swivel_of(arm, q)
     sets = feasible_swivels(arm, arm.fk(q))
-    inside = np.array([s.contains(p, tolerance=CONTAINS) for s, p in zip(sets, phi, strict=True)])
+    inside = np.array(
+        [s.contains(p, tolerance=ANALYTIC.contains) for s, p in zip(sets, phi, strict=True)]
+    )
     solver = SOLVER
     assert inside.all(), f"{solver=} {name=}: {np.count_nonzero(~inside)} swivels not contained"
 
@@ -115,8 +117,8 @@ def test_solve_reaches_random_targets(name: str, rng: np.random.Generator) -> No
     targets = arm.fk(q)
     for policy in ("center", "seed"):
         res = arm_ik.solve(arm, targets, SOLVER, policy=policy, seed=q,
-                           position_tolerance=POSITION,
-                           orientation_tolerance=ORIENTATION)  # fmt: skip
+                           position_tolerance=ANALYTIC.position,
+                           orientation_tolerance=ANALYTIC.orientation)  # fmt: skip
         solver = f"{SOLVER}/{policy}"
         assert res.success.all(), f"{solver=} {name=} statuses {set(res.status)}"
         assert set(res.details) >= {"swivel", "branch"}, f"{solver=} details {set(res.details)}"
@@ -125,7 +127,7 @@ def test_solve_reaches_random_targets(name: str, rng: np.random.Generator) -> No
         assert all(s.contains(p) for s, p in zip(sets, phi, strict=True)), f"{solver=}"
     # The seed policy with the generating q as seed returns q itself.
     res = arm_ik.solve(arm, targets, SOLVER, policy="seed", seed=q)
-    assert _wrapped_distance(res.q, q).max() <= SAME_Q, f"{solver=} seed not returned"
+    assert _wrapped_distance(res.q, q).max() <= ANALYTIC.same_q, f"{solver=} seed not returned"
 
 
 def test_center_is_middle_of_widest_interval(rng: np.random.Generator) -> None:
@@ -135,8 +137,10 @@ def test_center_is_middle_of_widest_interval(rng: np.random.Generator) -> None:
     res = arm_ik.solve(arm, targets, SOLVER)
     for s, phi in zip(feasible_swivels(arm, targets), res.details["swivel"], strict=True):
         centre = s.center()
-        assert centre is not None
-        assert abs((phi - centre + math.pi) % (2 * math.pi) - math.pi) < 1e-9, f"{SOLVER=}"
+        assert centre is not None, f"{SOLVER=}"
+        assert abs((phi - centre + math.pi) % (2 * math.pi) - math.pi) < ANALYTIC.swivel, (
+            f"{SOLVER=}"
+        )
 
 
 # --------------------------------------------------------------------------- singularities
@@ -152,11 +156,11 @@ def _assert_solves(arm: Arm, q: np.ndarray, *, must_contain: bool = True) -> Non
         assert sol.exists.any(), f"{solver=} no branch at {phi=}"
         reached = arm.fk(sol.q[sol.exists])
         exp = np.repeat(targets, 8, axis=0)[sol.exists.ravel()]
-        assert position_error(exp, reached).max() <= POSITION, f"{solver=} {phi=}"
-        assert orientation_error(exp, reached).max() <= ORIENTATION, f"{solver=} {phi=}"
+        assert position_error(exp, reached).max() <= ANALYTIC.position, f"{solver=} {phi=}"
+        assert orientation_error(exp, reached).max() <= ANALYTIC.orientation, f"{solver=} {phi=}"
     if must_contain:
-        res = arm_ik.solve(arm, targets, SOLVER, position_tolerance=POSITION,
-                           orientation_tolerance=ORIENTATION)  # fmt: skip
+        res = arm_ik.solve(arm, targets, SOLVER, position_tolerance=ANALYTIC.position,
+                           orientation_tolerance=ANALYTIC.orientation)  # fmt: skip
         assert res.success.all(), f"{solver=} status {res.status}"
 
 
@@ -181,7 +185,9 @@ def test_near_singular_stress(name: str, rng: np.random.Generator) -> None:
     reached = arm.fk(sol.q[sol.exists])
     expected = np.repeat(targets[:, None], 8, axis=1)[sol.exists]
     pos, ori = position_error(expected, reached).max(), orientation_error(expected, reached).max()
-    assert pos <= TIGHT and ori <= TIGHT, f"{SOLVER=} {name=} {pos=:.3g} {ori=:.3g}"
+    assert pos <= ANALYTIC.tight and ori <= ANALYTIC.tight, (
+        f"{SOLVER=} {name=} {pos=:.3g} {ori=:.3g}"
+    )
 
 
 def test_full_and_minimum_reach_paper(paper_arm: Arm) -> None:
@@ -287,7 +293,7 @@ def test_bad_input(paper_arm: Arm) -> None:
         all_solutions(paper_arm, skew, 0.0)
     with pytest.raises(InvalidInputError, match="swivel") as info:
         all_solutions(paper_arm, np.repeat(pose[None], 3, axis=0), [0.0, 1.0])
-    assert "(3,)" in str(info.value), f"{info.value=}"
+    assert "(3,)" in str(info.value), f"{SOLVER=} {info.value=}"
     with pytest.raises(InvalidInputError, match="swivel"):
         all_solutions(paper_arm, pose, np.nan)
     with pytest.raises(InvalidInputError, match="target"):
@@ -306,10 +312,10 @@ def test_swivel_is_wrapped(paper_arm: Arm, rng: np.random.Generator) -> None:
     phi = swivel_of(paper_arm, q)
     a = all_solutions(paper_arm, targets, phi)
     b = all_solutions(paper_arm, targets, phi + 4 * math.pi)
-    assert np.abs(a.q - b.q).max() < 1e-9 and (a.valid == b.valid).all(), f"{SOLVER=}"
+    assert np.abs(a.q - b.q).max() < ANALYTIC.swivel and (a.valid == b.valid).all(), f"{SOLVER=}"
     assert np.all(np.abs(b.swivel) <= math.pi), f"{SOLVER=}"
     single = swivel_of(paper_arm, q[0])
-    assert isinstance(single, float) and abs(single - phi[0]) < 1e-15, f"{SOLVER=}"
+    assert isinstance(single, float) and abs(single - phi[0]) < AGREEMENT.rounding, f"{SOLVER=}"
 
 
 def test_swivel_profile(rng: np.random.Generator) -> None:
@@ -323,7 +329,7 @@ def test_swivel_profile(rng: np.random.Generator) -> None:
     # Elbow on the sphere of radius upper_arm_length around the shoulder.
     geom = arm_ik.srs.srs_geometry(arm)
     radius = np.linalg.norm(prof.elbow - prof.shoulder, axis=-1)
-    assert np.abs(radius - geom.upper_arm_length).max() < 1e-12, f"{SOLVER=}"
+    assert np.abs(radius - geom.upper_arm_length).max() < AGREEMENT.geometry, f"{SOLVER=}"
 
 
 # --------------------------------------------------------------------------- random S-R-S arms
@@ -383,12 +389,12 @@ def test_random_srs_tables(table: DHTable, seed: int) -> None:
     same = found.flags == (direct.any(axis=-1) & wide)
     assert same[wide].all(), f"{SOLVER=} search flags"
     sets = feasible_swivels(arm, arm.fk(q[:20]))
-    assert all(s.contains(p, tolerance=CONTAINS) for s, p in zip(sets, phi, strict=True)), (
-        f"{SOLVER=} {table.convention=}")  # fmt: skip
+    contained = [s.contains(p, tolerance=ANALYTIC.contains) for s, p in zip(sets, phi, strict=True)]
+    assert all(contained), f"{SOLVER=} {table.convention=}"
     for policy in ("center", "seed"):
         res = arm_ik.solve(arm, arm.fk(q[:20]), SOLVER, policy=policy, seed=q[:20],
-                           position_tolerance=POSITION,
-                           orientation_tolerance=ORIENTATION)  # fmt: skip
+                           position_tolerance=ANALYTIC.position,
+                           orientation_tolerance=ANALYTIC.orientation)  # fmt: skip
         assert res.success.all(), f"{SOLVER=} {policy=} {set(res.status)}"
 
 

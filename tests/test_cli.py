@@ -11,16 +11,13 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+from tolerances import ANALYTIC, DLS
 
 from arm_ik import SOLVERS, Arm, RawSolution, register_solver
 from arm_ik.cli import main
 from arm_ik.summary import SUMMARY_FIELDS
 
 REAL_SOLVERS = ("paper", "analytic", "dls")
-EXACT_SUCCESS = 1.0
-"""Success rate the exact solver must reach on joint targets (reachable by construction)."""
-DLS_MIN_SUCCESS = 0.95
-"""Lowest DLS success rate accepted on joint targets of the paper arm."""
 SWEEP_ARGS = ["--samples", "40", "--orientations", "2", "--chunk-size", "20", "--no-progress"]
 _STATE = {"interrupt": False}
 
@@ -161,7 +158,7 @@ def test_real_solvers_sweep(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     summary = json.loads((out / "summary.json").read_text())
     assert list(summary["solvers"]) == list(REAL_SOLVERS)
     joint = {s: v["by_target_set"]["joint"] for s, v in summary["solvers"].items()}
-    assert joint["analytic"]["success_rate"] == EXACT_SUCCESS, f"{joint['analytic']=}"
-    assert joint["dls"]["success_rate"] >= DLS_MIN_SUCCESS, f"{joint['dls']=}"
+    assert joint["analytic"]["success_rate"] == ANALYTIC.success, f"{joint['analytic']=}"
+    assert joint["dls"]["success_rate"] >= DLS.joint_target_success, f"{joint['dls']=}"
     for stem in ("reachability", "arm_3d", "feasible_swivel"):
         assert (out / "plots" / f"{stem}.png").is_file(), f"{stem=}"

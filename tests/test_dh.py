@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from tolerances import FK_AGREEMENT, TEXTBOOK
+from tolerances import AGREEMENT, PRINTED
 
 from arm_ik import Convention, DHRow, DHTable, DHTableError, load_dh
 from arm_ik.dh_file import parse_angle
@@ -42,7 +42,7 @@ def test_paper_table_is_table_1_as_printed() -> None:
     ],
 )
 def test_parse_angle(text: object, unit: str, expected: float) -> None:
-    assert parse_angle(text, unit) == pytest.approx(expected, abs=1e-15)
+    assert parse_angle(text, unit) == pytest.approx(expected, abs=AGREEMENT.rounding)
 
 
 @pytest.mark.parametrize("bad", ["pie", "15 grad", True, [1], "nan deg"])
@@ -66,7 +66,7 @@ def test_length_units_agree(tmp_path: Path, rng: np.random.Generator) -> None:
     (tmp_path / "mm.toml").write_text(text)
     mm = load_dh(tmp_path / "mm.toml")
     q = rng.uniform(-3, 3, (100, 7))
-    assert np.abs(cm.fk(q) - mm.fk(q)).max() < FK_AGREEMENT
+    assert np.abs(cm.fk(q) - mm.fk(q)).max() < AGREEMENT.fk
 
 
 @pytest.mark.parametrize(
@@ -171,7 +171,7 @@ _PUMA_STANDARD = DHTable(
 )
 def test_standard_textbook_puma560(q: list[float], expected: list[list[float]]) -> None:
     pose = _PUMA_STANDARD.fk(q)
-    assert np.abs(pose[:3] - np.array(expected)).max() <= TEXTBOOK
+    assert np.abs(pose[:3] - np.array(expected)).max() <= PRINTED.textbook
 
 
 # Modified DH: Craig, "Introduction to Robotics", the Puma 560 table (Fig. 3.21) and its
@@ -210,5 +210,5 @@ def test_modified_textbook_puma560_closed_form(rng: np.random.Generator) -> None
         axis=1,
     )
     pose = _PUMA_MODIFIED.fk(q)
-    assert np.abs(pose[:, :3, 3] - position).max() < FK_AGREEMENT
-    assert np.abs(pose[:, :3, 2] - approach).max() < FK_AGREEMENT
+    assert np.abs(pose[:, :3, 3] - position).max() < AGREEMENT.fk
+    assert np.abs(pose[:, :3, 2] - approach).max() < AGREEMENT.fk

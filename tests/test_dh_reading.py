@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from tolerances import AGREEMENT
 
 from arm_ik import Convention, arm_from_dh, load_dh
 from arm_ik.model import models_dir
@@ -14,18 +15,16 @@ from arm_ik.model import models_dir
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 from dh_reading import reading_report
 
-GEOMETRY = 1e-12  # [m]
-
 
 def test_standard_reading_gives_the_papers_arm() -> None:
     table = load_dh(models_dir() / "paper_arm.toml")
     report = reading_report(arm_from_dh(table), np.random.default_rng(3), n=100)
-    assert report["shoulder axes 1-3 miss one point by [m]"] < GEOMETRY
-    assert report["wrist axes 5-7 miss one point by [m]"] < GEOMETRY
+    assert report["shoulder axes 1-3 miss one point by [m]"] < AGREEMENT.geometry
+    assert report["wrist axes 5-7 miss one point by [m]"] < AGREEMENT.geometry
     for key, value in (("shoulder-elbow", 0.20), ("elbow-wrist", 0.25)):
-        assert abs(report[f"{key} distance min [m]"] - value) < GEOMETRY, key
-        assert abs(report[f"{key} distance max [m]"] - value) < GEOMETRY, key
-    assert report["tool position moved by joints 5-7 [m]"] < GEOMETRY
+        assert abs(report[f"{key} distance min [m]"] - value) < AGREEMENT.geometry, key
+        assert abs(report[f"{key} distance max [m]"] - value) < AGREEMENT.geometry, key
+    assert report["tool position moved by joints 5-7 [m]"] < AGREEMENT.geometry
 
 
 def test_modified_reading_has_no_spherical_shoulder() -> None:

@@ -12,15 +12,12 @@ import math
 import numpy as np
 import pytest
 import sympy as sp
+from tolerances import AGREEMENT, PAPER, PRINTED
 
 import arm_ik
 from arm_ik.case_study import CASE_STUDY, modified_reading, printed_shoulder_equations
 from arm_ik.paper import printed_algorithm, wrist_angles
 
-EXACT = 1e-12
-"""Agreement of two evaluations of one expression [m] or [rad]."""
-MEASURED = 1e-3
-"""Agreement with effect sizes measured once and written in docs/errata.md (fixed seeds)."""
 N_SAMPLES = 20_000
 
 C = sp.symbols("c1:8")
@@ -123,8 +120,8 @@ def test_E2_eq7_without_the_branch_is_the_interior_angle(
     q = arm.random_q(N_SAMPLES, rng)
     steps = printed_algorithm(arm.dh, arm.fk(q))
     printed_eq7 = np.arccos(steps.elbow_cosine)  # eq. (7) alone
-    assert np.abs(printed_eq7 - (np.pi - q[:, 3])).max() < 1e-9
-    assert np.abs(steps.q[:, 3] - q[:, 3]).max() < 1e-9  # with the text's branch
+    assert np.abs(printed_eq7 - (np.pi - q[:, 3])).max() < PAPER.elbow
+    assert np.abs(steps.q[:, 3] - q[:, 3]).max() < PAPER.elbow  # with the text's branch
     assert abs(np.abs(printed_eq7 - q[:, 3]).max() - math.radians(150)) < 0.01
 
 
@@ -196,12 +193,13 @@ def test_E6_q3_depends_only_on_tgz_over_tgx() -> None:
 
 def test_E7_published_angles_do_not_satisfy_the_printed_equations() -> None:
     printed = _numeric_shoulder(np.array([CASE_STUDY.theta]), 20.0, 25.0)[0]
-    assert np.abs(printed - [10.1890, -34.9318, 24.7443]).max() < MEASURED  # [cm]
+    assert np.abs(printed - [10.1890, -34.9318, 24.7443]).max() < PRINTED.errata  # [cm]
     assert np.linalg.norm(printed - CASE_STUDY.position_cm) > 40.0  # [cm]
     tx, _, tz = CASE_STUDY.position_cm
-    assert abs(math.atan(tz / tx) - 0.6607) < 1e-4 and abs(CASE_STUDY.theta[0] - math.pi / 4) < 1e-4
+    assert abs(math.atan(tz / tx) - 0.6607) < PRINTED.paper
+    assert abs(CASE_STUDY.theta[0] - math.pi / 4) < PRINTED.paper
     argument = -(20.0 / 25.0) * tz / tx
-    assert abs(math.acos(argument) - 2.2418) < 1e-4  # printed θ3 = 0.4243
+    assert abs(math.acos(argument) - 2.2418) < PRINTED.paper  # printed θ3 = 0.4243
 
 
 # --------------------------------------------------------------------------- E9, E10: step five
@@ -242,11 +240,11 @@ def test_E8_no_reachable_target_passes_the_structure_check(
     steps = printed_algorithm(arm.dh, arm.fk(arm.random_q(N_SAMPLES, rng)))
     assert (steps.status != "ok").all()
     defined = steps.status == "structure_check_failed"
-    assert steps.structure_error[defined].min() > 1e-4  # [m], far above the 1e-5 tolerance
+    assert steps.structure_error[defined].min() > PAPER.structure_floor
 
 
 def test_E3_library_printed_equations_are_the_symbolic_ones(rng: np.random.Generator) -> None:
     """``arm_ik.case_study.printed_shoulder_equations`` is the sympy PRINTED_SHOULDER."""
     for q in rng.uniform(-np.pi, np.pi, size=(5, 7)):
         got = printed_shoulder_equations(q[None], 0.20, 0.25)[0]
-        assert np.abs(got - _at(PRINTED_SHOULDER, q).ravel()).max() < EXACT, f"{q=}"
+        assert np.abs(got - _at(PRINTED_SHOULDER, q).ravel()).max() < AGREEMENT.exact, f"{q=}"

@@ -10,7 +10,7 @@ import pytest
 import yourdfpy
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from tolerances import FK_AGREEMENT
+from tolerances import AGREEMENT
 
 from arm_ik import Arm, Convention, DHRow, DHTable, arm_from_dh, load_dh
 from arm_ik.dh import transform_from_xyz_rpy
@@ -25,8 +25,8 @@ N_YOURDFPY = 500
 def _check_pinocchio(arm: Arm, table: DHTable, rng: np.random.Generator) -> None:
     q = rng.uniform(-math.pi, math.pi, (N_PINOCCHIO, 7))
     dh, pin_fk = table.fk(q), arm.fk(q)
-    assert position_error(dh, pin_fk).max() <= FK_AGREEMENT
-    assert orientation_error(dh, pin_fk).max() <= FK_AGREEMENT
+    assert position_error(dh, pin_fk).max() <= AGREEMENT.fk
+    assert orientation_error(dh, pin_fk).max() <= AGREEMENT.fk
 
 
 def _check_yourdfpy(arm: Arm, table: DHTable, tmp: Path, rng: np.random.Generator) -> None:
@@ -40,8 +40,8 @@ def _check_yourdfpy(arm: Arm, table: DHTable, tmp: Path, rng: np.random.Generato
         robot.update_cfg(qi)
         reached[i] = robot.get_transform(TOOL_LINK, BASE_LINK)
     dh = table.fk(q)
-    assert position_error(dh, reached).max() <= FK_AGREEMENT
-    assert orientation_error(dh, reached).max() <= FK_AGREEMENT
+    assert position_error(dh, reached).max() <= AGREEMENT.fk
+    assert orientation_error(dh, reached).max() <= AGREEMENT.fk
 
 
 def test_paper_arm_three_way(paper_arm: Arm, tmp_path: Path, rng: np.random.Generator) -> None:

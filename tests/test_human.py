@@ -14,7 +14,7 @@ import pinocchio as pin
 import pytest
 import yourdfpy
 from numpy.typing import NDArray
-from tolerances import FK_AGREEMENT
+from tolerances import AGREEMENT
 
 from arm_ik import (
     Arm,
@@ -96,7 +96,7 @@ def test_fk_matches_yourdfpy(
         urdf_doc.update_cfg(dict(zip(arm.joint_names, qi, strict=True)))
         expected[i] = urdf_doc.get_transform(f"{side}_hand", f"{side}_clavicle")
     dp, dr = _errors(expected, arm.fk(q))
-    assert dp <= FK_AGREEMENT and dr <= FK_AGREEMENT, f"{side=} {dp=} {dr=}"
+    assert dp <= AGREEMENT.fk and dr <= AGREEMENT.fk, f"{side=} {dp=} {dr=}"
 
 
 @pytest.mark.parametrize("others", ["neutral", "random"])
@@ -123,7 +123,7 @@ def test_reduced_equals_full_model(
         pin.framesForwardKinematics(full, data, q_full)
         expected[i] = (data.oMf[root].actInv(data.oMf[tip])).homogeneous
     dp, dr = _errors(expected, arm.fk(q))
-    assert dp <= FK_AGREEMENT and dr <= FK_AGREEMENT, f"{side=} {others=} {dp=} {dr=}"
+    assert dp <= AGREEMENT.fk and dr <= AGREEMENT.fk, f"{side=} {others=} {dp=} {dr=}"
 
 
 def test_arms_are_mirror_images(rng: np.random.Generator) -> None:
@@ -133,7 +133,7 @@ def test_arms_are_mirror_images(rng: np.random.Generator) -> None:
     np.testing.assert_array_equal(left.upper, right.upper)
     q = left.random_q(2000, rng)
     dp, dr = _errors(MIRROR @ left.fk(q) @ MIRROR, right.fk(q))
-    assert dp <= FK_AGREEMENT and dr <= FK_AGREEMENT, f"{dp=} {dr=}"
+    assert dp <= AGREEMENT.fk and dr <= AGREEMENT.fk, f"{dp=} {dr=}"
 
 
 # --------------------------------------------------------------------------- DH tables
@@ -157,7 +157,7 @@ def test_dh_table_reproduces_urdf(
     else:
         q = rng.uniform(-2 * np.pi, 2 * np.pi, (N_DH_CONFIGS, 7))
     dp, dr = _errors(arm.fk(q), table.fk(q))
-    assert dp <= FK_AGREEMENT and dr <= FK_AGREEMENT, f"{side=} {within_limits=} {dp=} {dr=}"
+    assert dp <= AGREEMENT.fk and dr <= AGREEMENT.fk, f"{side=} {within_limits=} {dp=} {dr=}"
 
 
 def test_dh_table_as_arm(side: str, arm: Arm, rng: np.random.Generator) -> None:
@@ -167,7 +167,7 @@ def test_dh_table_as_arm(side: str, arm: Arm, rng: np.random.Generator) -> None:
     np.testing.assert_array_equal(from_dh.lower, arm.lower, err_msg=f"{side=}")
     q = arm.random_q(1000, rng)
     dp, dr = _errors(arm.fk(q), from_dh.fk(q))
-    assert dp <= FK_AGREEMENT and dr <= FK_AGREEMENT, f"{side=} {dp=} {dr=}"
+    assert dp <= AGREEMENT.fk and dr <= AGREEMENT.fk, f"{side=} {dp=} {dr=}"
 
 
 # --------------------------------------------------------------------------- URDF path spec
@@ -216,4 +216,4 @@ def test_builtin_human_arm_carries_its_dh_table(side: str) -> None:
     arm = load_arm(f"human-{side}")
     assert arm.dh is not None and arm.dh.name.startswith("human")
     q = np.random.default_rng(5).uniform(arm.lower, arm.upper, (1000, 7))
-    assert np.abs(arm.dh.fk(q) - arm.fk(q)).max() < 1e-12
+    assert np.abs(arm.dh.fk(q) - arm.fk(q)).max() < AGREEMENT.fk

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from tolerances import FK_AGREEMENT
+from tolerances import AGREEMENT
 
 from arm_ik import (
     Arm,
@@ -40,8 +40,8 @@ def test_urdf_file_spec_equals_builtin(paper_arm: Arm, rng: np.random.Generator)
     from_file = load_arm(models_dir() / "paper_arm.urdf", tip="tool")
     q = rng.uniform(-3, 3, (500, 7))
     a, b = paper_arm.fk(q), from_file.fk(q)
-    assert position_error(a, b).max() <= FK_AGREEMENT
-    assert orientation_error(a, b).max() <= FK_AGREEMENT
+    assert position_error(a, b).max() <= AGREEMENT.fk
+    assert orientation_error(a, b).max() <= AGREEMENT.fk
     np.testing.assert_array_equal(from_file.lower, paper_arm.lower)
     # default tip: the unique leaf body frame is the tool link
     assert load_arm(models_dir() / "paper_arm.urdf").tip_frame == "tool"
@@ -99,10 +99,10 @@ def test_bad_q_shapes(paper_arm: Arm) -> None:
 
 def test_joint_axes_paper(paper_arm: Arm) -> None:
     points, directions = paper_arm.joint_axes()
-    np.testing.assert_allclose(points[:3], 0, atol=1e-15)
-    np.testing.assert_allclose(np.linalg.norm(points[3]), 0.20, atol=1e-15)
-    np.testing.assert_allclose(np.linalg.norm(points[4] - points[3]), 0.25, atol=1e-15)
-    np.testing.assert_allclose(np.linalg.norm(directions, axis=1), 1, atol=1e-15)
+    np.testing.assert_allclose(points[:3], 0, atol=AGREEMENT.rounding)
+    np.testing.assert_allclose(np.linalg.norm(points[3]), 0.20, atol=AGREEMENT.rounding)
+    np.testing.assert_allclose(np.linalg.norm(points[4] - points[3]), 0.25, atol=AGREEMENT.rounding)
+    np.testing.assert_allclose(np.linalg.norm(directions, axis=1), 1, atol=AGREEMENT.rounding)
 
 
 def test_builtin_refuses_root_and_tip() -> None:
@@ -116,4 +116,4 @@ def test_reroot_leaves_universe_at_identity() -> None:
     arm = load_arm("human-left")
     np.testing.assert_array_equal(arm.model.frames[0].placement.homogeneous, np.eye(4))
     root = arm.model.frames[arm.model.getFrameId("left_clavicle")].placement
-    np.testing.assert_allclose(root.homogeneous, np.eye(4), atol=1e-15)
+    np.testing.assert_allclose(root.homogeneous, np.eye(4), atol=AGREEMENT.rounding)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from tolerances import PAPER
 
 import arm_ik
 from arm_ik import ArmIKError, InvalidInputError, InvalidPoseError, UnknownSolverError
@@ -32,18 +33,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 from paper_workspace import run
 
 SOLVER = "paper"
-EXACT = 1e-12
-"""Agreement of two evaluations of the same closed form [rad] or [m]."""
-ELBOW_EXACT = 1e-9
-"""eq. (7) elbow angle vs the generating q4 [rad] (arccos near 0 or π loses digits)."""
 WORKSPACE_N = 20_000
 WORKSPACE_SEED = 7
 MEASURED_SUCCESS_RATE = 0.0
 """scripts/paper_workspace.py, N = 100,000, seed 2010: 0 of 100,000 solved."""
 MEASURED_Q3_UNDEFINED = 0.4905
 """scripts/paper_workspace.py, N = 100,000, seed 2010: 49,049 of 100,000."""
-RATE_TOLERANCE = 0.015
-"""About 4 standard errors of a fraction near 0.5 at N = 20,000."""
 ZERO_RATE_BOUND = 3.0 / WORKSPACE_N
 """Largest rate compatible (95 %) with zero successes at N = 20,000."""
 
@@ -73,13 +68,13 @@ def test_runs_on_the_human_arm(model: str) -> None:
 
 
 def test_refuses_table_with_other_twists(paper_arm: arm_ik.Arm) -> None:
-    assert paper_arm.dh is not None
+    assert paper_arm.dh is not None, f"{SOLVER=}"
     rows = list(paper_arm.dh.rows)
     rows[2] = dataclasses.replace(rows[2], alpha=math.pi / 2)
     arm = arm_from_dh(dataclasses.replace(paper_arm.dh, rows=tuple(rows)))
     with pytest.raises(UnsupportedArmError, match="twists are not Table 1's") as err:
         arm_ik.solve(arm, np.eye(4), method=SOLVER)
-    assert isinstance(err.value, ArmIKError)
+    assert isinstance(err.value, ArmIKError), f"{SOLVER=}"
 
 
 @pytest.mark.parametrize(
@@ -97,7 +92,7 @@ def test_refuses_table_with_other_twists(paper_arm: arm_ik.Arm) -> None:
 def test_refuses_table_of_another_structure(
     paper_arm: arm_ik.Arm, row: int, change: dict[str, float], message: str
 ) -> None:
-    assert paper_arm.dh is not None
+    assert paper_arm.dh is not None, f"{SOLVER=}"
     rows = list(paper_arm.dh.rows)
     rows[row] = dataclasses.replace(rows[row], **change)
     arm = arm_from_dh(dataclasses.replace(paper_arm.dh, rows=tuple(rows)))
@@ -154,7 +149,7 @@ def test_batch_equals_single_pose(paper_arm: arm_ik.Arm, rng: np.random.Generato
     batch = arm_ik.solve(paper_arm, targets, method=SOLVER)
     for i, target in enumerate(targets):
         single = paper_ik(paper_arm, target)
-        assert np.abs(single.q - batch.q[i]).max() < EXACT, f"{SOLVER=} target {i}"
+        assert np.abs(single.q - batch.q[i]).max() < PAPER.exact, f"{SOLVER=} target {i}"
         assert single.status == batch.status[i], f"{SOLVER=} target {i}"
 
 
@@ -169,7 +164,7 @@ def test_step_two_recovers_the_generating_elbow(
     """Eq. (7) with the text's branch π − cos⁻¹ is the true elbow of the standard reading."""
     q = paper_arm.random_q(2000, rng)
     steps = printed_algorithm(paper_arm.dh, paper_arm.fk(q))
-    assert np.abs(steps.q[:, 3] - q[:, 3]).max() < ELBOW_EXACT, f"{SOLVER=}"
+    assert np.abs(steps.q[:, 3] - q[:, 3]).max() < PAPER.elbow, f"{SOLVER=}"
     assert STATUS_ELBOW_RANGE not in steps.status, f"{SOLVER=}"
 
 
@@ -177,9 +172,9 @@ def test_q1_q3_are_the_printed_formulas() -> None:
     la, lb = 0.20, 0.25
     t = np.array(CASE_STUDY.position_cm) / 100.0
     q1, _, q3 = shoulder_angles(t[None], la, lb)
-    assert abs(q1[0] - math.atan(t[2] / t[0])) < EXACT
+    assert abs(q1[0] - math.atan(t[2] / t[0])) < PAPER.exact, f"{SOLVER=}"
     arg = math.tan(math.atan(t[2] / t[0])) * (la * t[2] - la * t[0]) / (lb * t[0] - lb * t[2])
-    assert abs(q3[0] - math.acos(arg)) < EXACT
+    assert abs(q3[0] - math.acos(arg)) < PAPER.exact, f"{SOLVER=}"
 
 
 def test_q2_is_the_angle_of_the_first_two_printed_equations(rng: np.random.Generator) -> None:
@@ -189,13 +184,13 @@ def test_q2_is_the_angle_of_the_first_two_printed_equations(rng: np.random.Gener
     t = rng.uniform(-0.3, 0.3, size=(500, 3))
     q1, q2, q3 = shoulder_angles(t, la, lb)
     ok = np.isfinite(q3)
-    assert ok.sum() > 100
+    assert ok.sum() > 100, f"{SOLVER=}"
     c1, c3, s3 = np.cos(q1[ok]), np.cos(q3[ok]), np.sin(q3[ok])
     k = lb * c3 + la
     s2_k, c2_k = -(t[ok, 0] / c1 + lb * s3), -t[ok, 1]  # eq. 1 and eq. 2 solved for s2 k, c2 k
     norm, sigma = np.hypot(s2_k, c2_k), np.sign(k)
-    assert np.abs(np.sin(q2[ok]) * norm - sigma * s2_k).max() < EXACT
-    assert np.abs(np.cos(q2[ok]) * norm - sigma * c2_k).max() < EXACT
+    assert np.abs(np.sin(q2[ok]) * norm - sigma * s2_k).max() < PAPER.exact, f"{SOLVER=}"
+    assert np.abs(np.cos(q2[ok]) * norm - sigma * c2_k).max() < PAPER.exact, f"{SOLVER=}"
 
 
 def test_wrist_formulas_invert_the_printed_rw(rng: np.random.Generator) -> None:
@@ -208,11 +203,11 @@ def test_wrist_formulas_invert_the_printed_rw(rng: np.random.Generator) -> None:
         np.stack([-s5 * s6 * c7 - c5 * s7, s5 * s6 * s7 - c5 * c7, -s5 * c6], -1),
     ], axis=1)  # fmt: skip
     got = np.stack(wrist_angles(rw))
-    assert np.abs(got - np.stack([q5, q6, q7])).max() < EXACT
+    assert np.abs(got - np.stack([q5, q6, q7])).max() < PAPER.exact, f"{SOLVER=}"
 
 
 def test_modified_reading_is_accepted(paper_arm: arm_ik.Arm) -> None:
-    assert paper_arm.dh is not None
+    assert paper_arm.dh is not None, f"{SOLVER=}"
     arm = arm_from_dh(modified_reading(paper_arm.dh))
     result = arm_ik.solve(arm, CASE_STUDY.target(), method=SOLVER)
     assert result.status.tolist() == [STATUS_STRUCTURE], f"{SOLVER=}"
@@ -226,7 +221,9 @@ def test_fallback_to_dls_solves_reachable_targets(
     targets = paper_arm.fk(paper_arm.random_q(8, rng))
     result = arm_ik.solve(paper_arm, targets, method=SOLVER, fallback="dls")
     assert result.details["fallback"].all(), f"{SOLVER=}"
-    assert set(result.details["paper_status"]) <= {STATUS_STRUCTURE, STATUS_Q3_UNDEFINED}
+    assert set(result.details["paper_status"]) <= {STATUS_STRUCTURE, STATUS_Q3_UNDEFINED}, (
+        f"{SOLVER=}"
+    )
     assert result.success.mean() > 0.5, f"{SOLVER=} with dls: {result.status}"
 
 
@@ -244,7 +241,7 @@ def test_workspace_rate_matches_the_measured_one() -> None:
     rate = ws.result.success_rate
     assert abs(rate - MEASURED_SUCCESS_RATE) <= ZERO_RATE_BOUND, f"{SOLVER=}: {rate=}"
     undefined = float(np.mean(ws.result.status == STATUS_Q3_UNDEFINED))
-    assert abs(undefined - MEASURED_Q3_UNDEFINED) < RATE_TOLERANCE, f"{SOLVER=}: {undefined=}"
+    assert abs(undefined - MEASURED_Q3_UNDEFINED) < PAPER.workspace_rate, f"{SOLVER=}: {undefined=}"
     assert set(ws.result.status) == {STATUS_Q3_UNDEFINED, STATUS_STRUCTURE}, f"{SOLVER=}"
     t = ws.result_targets[:, :3, 3]
     rule = np.abs(t[:, 2] / t[:, 0]) > 1.25  # a4 / a3

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from tolerances import DLS, PAPER
 
 import arm_ik
 from arm_ik.case_study import modified_reading
@@ -37,11 +38,6 @@ from paper_workspace import q3_rule, run
 
 SOLVER = "paper"
 HUMAN_ARMS = ("human-left", "human-right")
-EXACT = 1e-12
-"""Agreement of two evaluations of the same kinematics [m] or [rad]."""
-ELBOW_NEAR_STRAIGHT = 1e-9
-"""eq. (7) θ4 vs the generating q4 near the straight arm (q4 → 0), where arccos loses digits
-(5.96e-12 rad measured at N = 100,000) [rad]."""
 UPPER_ARM, FOREARM = 0.276, 0.287
 """Upper arm and forearm of human.urdf [m] (docs/human_arm.md)."""
 WORKSPACE_N = 20_000
@@ -50,17 +46,10 @@ MEASURED_STATUS_RATES = {STATUS_Q3_UNDEFINED: 0.4894, STATUS_STRUCTURE: 0.4102,
                          STATUS_ELBOW_RANGE: 0.1003}  # fmt: skip
 """scripts/paper_workspace.py --model human-left (and human-right), N = 100,000, seed 2010:
 48,945 / 41,024 / 10,031 of 100,000, identical on both arms."""
-RATE_TOLERANCE = 0.015
-"""About 4 standard errors of a fraction near 0.5 at N = 20,000."""
 ZERO_RATE_BOUND = 3.0 / WORKSPACE_N
 """Largest rate compatible (95 %) with zero successes at N = 20,000."""
-SMALLEST_STRUCTURE_ERROR = 1e-4
-"""Step-four errors stay far above its 1e-5 m tolerance (smallest of 100,000: 6.53e-03 m) [m]."""
 FALLBACK_N = 200
 FALLBACK_SEED = 11
-FALLBACK_RATE = 0.75
-"""Least success rate of DLS on the targets Step four hands it (measured 0.97 and 1.00 at
-N = 200; DLS has a wall-clock budget, so the bar leaves room for a loaded machine)."""
 
 
 @pytest.fixture(scope="module", params=HUMAN_ARMS)
@@ -79,18 +68,22 @@ def test_modified_reading_passes_the_checks_but_not_the_law_of_cosines(
     paper_arm: arm_ik.Arm,
 ) -> None:
     """In Craig's reading z3 is the axis of joint 3: the θ = 0 checks pass, eq. (7) is not θ4."""
-    assert paper_arm.dh is not None
+    assert paper_arm.dh is not None, f"{SOLVER=}"
     geometry = paper_geometry(modified_reading(paper_arm.dh))
-    assert abs(geometry.la - 0.20) < EXACT and abs(geometry.lb - 0.25) < EXACT, f"{SOLVER=}"
+    assert abs(geometry.la - 0.20) < PAPER.exact and abs(geometry.lb - 0.25) < PAPER.exact, (
+        f"{SOLVER=}"
+    )
     assert not geometry.law_of_cosines_holds, f"{SOLVER=}"
 
 
 def test_geometry_of_the_human_arms(human: arm_ik.Arm) -> None:
     geometry = paper_geometry(human.dh)
     sign = 1.0 if human.name == "human-left" else -1.0  # d3, d5 < 0 on the right arm
-    assert abs(geometry.la - UPPER_ARM) < EXACT, f"{SOLVER=} {human.name=}"
-    assert abs(geometry.lb - FOREARM) < EXACT, f"{SOLVER=} {human.name=}"
-    assert np.abs(geometry.wrist_offset - [0.0, 0.0, sign * FOREARM]).max() < EXACT
+    assert abs(geometry.la - UPPER_ARM) < PAPER.exact, f"{SOLVER=} {human.name=}"
+    assert abs(geometry.lb - FOREARM) < PAPER.exact, f"{SOLVER=} {human.name=}"
+    assert np.abs(geometry.wrist_offset - [0.0, 0.0, sign * FOREARM]).max() < PAPER.exact, (
+        f"{SOLVER=}"
+    )
     assert geometry.law_of_cosines_holds, f"{SOLVER=} {human.name=}"
 
 
@@ -105,10 +98,10 @@ def test_frame0_wrist_and_rw_are_exact_at_the_generating_angles(
     g0 = geometry.to_frame0(human.fk(q))  # Pinocchio FK of the URDF
     frames = geometry.chain.fk(q, all_frames=True)
     wrist = geometry.wrist(frames[:, 3])
-    assert np.abs(wrist - g0[:, :3, 3]).max() < EXACT, f"{SOLVER=} {human.name=}"
+    assert np.abs(wrist - g0[:, :3, 3]).max() < PAPER.exact, f"{SOLVER=} {human.name=}"
     rw = np.swapaxes(frames[:, 3, :3, :3], 1, 2) @ g0[:, :3, :3]
     r567 = np.swapaxes(frames[:, 3, :3, :3], 1, 2) @ frames[:, 6, :3, :3]
-    assert np.abs(rw - r567).max() < EXACT, f"{SOLVER=} {human.name=}"
+    assert np.abs(rw - r567).max() < PAPER.exact, f"{SOLVER=} {human.name=}"
 
 
 def test_step_two_recovers_the_generating_elbow(
@@ -122,8 +115,8 @@ def test_step_two_recovers_the_generating_elbow(
     assert (np.abs(steps.elbow_cosine) <= 1.0).all(), f"{SOLVER=} {human.name=}"
     diff = np.abs(steps.theta[:, 3] - elbow)
     inside = (elbow > ELBOW_RANGE[0]) & (elbow < ELBOW_RANGE[1])
-    assert diff[inside].max() < EXACT, f"{SOLVER=} {human.name=}"
-    assert diff.max() < ELBOW_NEAR_STRAIGHT, f"{SOLVER=} {human.name=}"
+    assert diff[inside].max() < PAPER.exact, f"{SOLVER=} {human.name=}"
+    assert diff.max() < PAPER.elbow, f"{SOLVER=} {human.name=}"
     assert np.array_equal(steps.status == STATUS_ELBOW_RANGE, ~inside), f"{SOLVER=}"
 
 
@@ -137,28 +130,32 @@ def test_workspace_rates_match_the_measured_ones(human: arm_ik.Arm) -> None:
     assert set(result.status) == set(MEASURED_STATUS_RATES), f"{SOLVER=} {human.name=}"
     for status, measured in MEASURED_STATUS_RATES.items():
         rate = float(np.mean(result.status == status))
-        assert abs(rate - measured) < RATE_TOLERANCE, f"{SOLVER=} {human.name=} {status=} {rate=}"
+        assert abs(rate - measured) < PAPER.workspace_rate, (
+            f"{SOLVER=} {human.name=} {status=} {rate=}"
+        )
     rule, step_two = q3_rule(ws)
     undefined = result.details["paper_status"] == STATUS_Q3_UNDEFINED
     assert np.array_equal(undefined[step_two], rule[step_two]), f"{SOLVER=} {human.name=}"
     defined = result.details["paper_status"] == STATUS_STRUCTURE
     smallest = result.details["structure_error"][defined].min()
-    assert smallest > SMALLEST_STRUCTURE_ERROR, f"{SOLVER=} {human.name=} {smallest=}"
+    assert smallest > PAPER.structure_floor, f"{SOLVER=} {human.name=} {smallest=}"
 
 
 def test_fallback_to_dls_on_the_human_arm(human: arm_ik.Arm) -> None:
-    assert "dls" in SOLVERS, f"{list(SOLVERS)=}"
+    assert "dls" in SOLVERS, f"{SOLVER=} {list(SOLVERS)=}"
     targets = human.fk(human.random_q(FALLBACK_N, np.random.default_rng(FALLBACK_SEED)))
     result = arm_ik.solve(human, targets, method=SOLVER, fallback="dls")
     sent = result.details["fallback"]
-    assert np.array_equal(sent, np.isin(result.details["paper_status"], FALLBACK_STATUSES))
+    assert np.array_equal(sent, np.isin(result.details["paper_status"], FALLBACK_STATUSES)), (
+        f"{SOLVER=}"
+    )
     assert set(result.status[~sent]) == {STATUS_ELBOW_RANGE}, f"{SOLVER=} {human.name=}"
     rate = float(result.success[sent].mean())
-    assert rate >= FALLBACK_RATE, f"{SOLVER=} with dls, {human.name=}: {rate=}"
+    assert rate >= DLS.fallback_success, f"{SOLVER=} with dls, {human.name=}: {rate=}"
 
 
 def _paper_table(paper_arm: arm_ik.Arm, **changes: object) -> arm_ik.DHTable:
-    assert paper_arm.dh is not None
+    assert paper_arm.dh is not None, f"{SOLVER=}"
     return dataclasses.replace(paper_arm.dh, **changes)  # type: ignore[arg-type]
 
 
@@ -174,8 +171,8 @@ def test_base_and_tool_transforms_change_nothing_but_the_frame(
     plain = printed_algorithm(paper_arm.dh, targets)
     moved = printed_algorithm(table, base @ targets @ tool)
     assert np.array_equal(plain.status, moved.status), f"{SOLVER=}"
-    assert np.abs(plain.theta - moved.theta).max() < EXACT, f"{SOLVER=}"
-    assert np.abs(plain.structure_error - moved.structure_error).max() < EXACT, f"{SOLVER=}"
+    assert np.abs(plain.theta - moved.theta).max() < PAPER.exact, f"{SOLVER=}"
+    assert np.abs(plain.structure_error - moved.structure_error).max() < PAPER.exact, f"{SOLVER=}"
     # ... and through the common entry, judged by Pinocchio FK of the moved arm
     result = arm_ik.solve(arm_from_dh(table), base @ targets[:20] @ tool, method=SOLVER)
     assert np.array_equal(result.details["paper_status"], plain.status[:20]), f"{SOLVER=}"
@@ -187,7 +184,7 @@ def test_theta_offsets_only_relabel_the_joints(
     """Offsets change q = θ − θ_offset, not the geometry: the same θ, q shifted (wrapped),
     also where a formula is undefined (θ = 0 there)."""
     offsets = np.array([0.1, -0.2, 0.3, 0.0, 0.4, -0.5, 0.6])
-    assert paper_arm.dh is not None
+    assert paper_arm.dh is not None, f"{SOLVER=}"
     rows = tuple(dataclasses.replace(r, theta_offset=float(o))
                  for r, o in zip(paper_arm.dh.rows, offsets, strict=True))  # fmt: skip
     table = _paper_table(paper_arm, rows=rows)
@@ -195,7 +192,7 @@ def test_theta_offsets_only_relabel_the_joints(
     plain = printed_algorithm(paper_arm.dh, targets)
     shifted = printed_algorithm(table, targets)
     assert np.array_equal(plain.status, shifted.status), f"{SOLVER=}"
-    assert np.abs(plain.theta - shifted.theta).max() < EXACT, f"{SOLVER=}"
+    assert np.abs(plain.theta - shifted.theta).max() < PAPER.exact, f"{SOLVER=}"
     assert np.array_equal(shifted.q, joint_angles(shifted.theta, table)), f"{SOLVER=}"
     step = np.angle(np.exp(1j * (plain.q - shifted.q - offsets)))  # 0 up to a full turn
-    assert np.abs(step).max() < EXACT, f"{SOLVER=}"
+    assert np.abs(step).max() < PAPER.exact, f"{SOLVER=}"

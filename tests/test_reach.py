@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
+from tolerances import AGREEMENT, ANALYTIC
 
 import arm_ik
 from arm_ik import analytic, reach
@@ -16,12 +17,8 @@ from arm_ik.plots import plot_reach_swivel, save
 
 SHORT_PATH_POINTS = 41
 """Points of the short example path (every 2 cm)."""
-SWIVEL_MARGIN = 1e-6
-"""Samples closer than this [rad] to an interval end are not judged (the ends are roots)."""
 SWIVEL_SAMPLES = 64
 """Random swivel angles tried per point."""
-PATH_TOLERANCE = 1e-12
-"""Straight-line and arc-length checks [m]."""
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -41,13 +38,13 @@ def task(request: pytest.FixtureRequest, left: arm_ik.Arm) -> reach.ReachTask:
 def test_path_is_a_straight_line_at_fixed_orientation(task: reach.ReachTask) -> None:
     start, end = np.array(reach.EXAMPLE_START), np.array(reach.EXAMPLE_END)
     assert len(task) == SHORT_PATH_POINTS
-    assert np.abs(task.positions[0] - start).max() <= PATH_TOLERANCE
-    assert np.abs(task.positions[-1] - end).max() <= PATH_TOLERANCE
+    assert np.abs(task.positions[0] - start).max() <= AGREEMENT.geometry
+    assert np.abs(task.positions[-1] - end).max() <= AGREEMENT.geometry
     along = (task.positions - start) @ (end - start) / np.linalg.norm(end - start)
     off_line = np.linalg.norm(task.positions - start - np.outer(along, end - start)
                               / np.linalg.norm(end - start), axis=1)  # fmt: skip
-    assert off_line.max() <= PATH_TOLERANCE
-    assert np.abs(task.arc_length - along).max() <= PATH_TOLERANCE
+    assert off_line.max() <= AGREEMENT.geometry
+    assert np.abs(task.arc_length - along).max() <= AGREEMENT.geometry
     assert np.abs(task.poses[:, :3, :3] - task.rotation).max() == 0.0
 
 
@@ -74,7 +71,7 @@ def test_sets_match_branches_at_random_swivels(left: arm_ik.Arm, task: reach.Rea
         ends = swivel_set.intervals.ravel()
         far = np.abs(np.angle(np.exp(1j * (phi[i][:, None] - ends[None])))).min(axis=1) \
             if ends.size else np.full(SWIVEL_SAMPLES, np.inf)  # fmt: skip
-        judged = far > SWIVEL_MARGIN
+        judged = far > ANALYTIC.swivel_margin
         inside = np.asarray(swivel_set.contains(phi[i], tolerance=0.0))
         assert (inside[judged] == valid[i][judged]).all(), f"point {i}: {swivel_set.intervals}"
 

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 import pytest
+from tolerances import ANALYTIC
 
 from arm_ik.baseline import MODELS, compare, measure
 
@@ -44,6 +45,7 @@ def test_compare_names_what_worsened() -> None:
 def test_baselines_are_strong_where_they_must_be() -> None:
     """The committed numbers themselves: the exact solver solves every reachable target."""
     for model in MODELS:
-        analytic = _baseline(model)["solvers"]["analytic"]["joint"]
-        assert analytic["success_rate"] == 1.0, f"{model=}"
-        assert analytic["position_error_p99"] < 1e-12, f"{model=}"
+        solver = "analytic"
+        analytic = _baseline(model)["solvers"][solver]["joint"]
+        assert analytic["success_rate"] == ANALYTIC.success, f"{solver=} {model=}"
+        assert analytic["position_error_p99"] < ANALYTIC.baseline_p99, f"{solver=} {model=}"

@@ -6,13 +6,12 @@ import math
 
 import numpy as np
 import pytest
+from tolerances import AGREEMENT
 
 from arm_ik.dh import Convention, DHRow, DHTable
 from arm_ik.exceptions import NotSRSError
 from arm_ik.model import arm_from_dh, load_arm
 from arm_ik.srs import srs_geometry
-
-GEOMETRY_TOLERANCE = 1e-12  # [m]
 
 
 def _paper_rows(**changes: float) -> list[DHRow]:
@@ -39,10 +38,10 @@ def _paper_rows(**changes: float) -> list[DHRow]:
 def test_paper_geometry() -> None:
     geom = srs_geometry(load_arm("paper"))
     solver = "analytic"
-    assert np.allclose(geom.shoulder_center, 0, atol=GEOMETRY_TOLERANCE), f"{solver=}"
-    assert abs(geom.upper_arm_length - 0.20) < GEOMETRY_TOLERANCE, f"{solver=}"
-    assert abs(geom.forearm_length - 0.25) < GEOMETRY_TOLERANCE, f"{solver=}"
-    assert np.allclose(geom.wrist_center_in_tip, 0, atol=GEOMETRY_TOLERANCE), f"{solver=}"
+    assert np.allclose(geom.shoulder_center, 0, atol=AGREEMENT.geometry), f"{solver=}"
+    assert abs(geom.upper_arm_length - 0.20) < AGREEMENT.geometry, f"{solver=}"
+    assert abs(geom.forearm_length - 0.25) < AGREEMENT.geometry, f"{solver=}"
+    assert np.allclose(geom.wrist_center_in_tip, 0, atol=AGREEMENT.geometry), f"{solver=}"
     # Elbow range 15°..160°: reach = |a3 + a4 e^{iθ}| at the limits.
     far = abs(0.20 + 0.25 * np.exp(1j * math.radians(15)))
     close = abs(0.20 + 0.25 * np.exp(1j * math.radians(160)))

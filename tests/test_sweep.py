@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+from tolerances import AGREEMENT
 
 from arm_ik import SOLVERS, Arm, RawSolution, register_solver
 from arm_ik.exceptions import InvalidInputError, SweepError, UnsupportedArmError
@@ -25,10 +26,6 @@ from arm_ik.targets import (
     so3_orientations,
 )
 
-TARGET_FK = 1e-12
-"""Joint targets are Pinocchio FK of their q_source: agreement [m] and [rad]."""
-SUMMARY_MATCH = 1e-12
-"""summary.json numbers vs the same statistics recomputed from results.parquet (relative)."""
 PAPER_REACH = 0.45
 """Reach [m] of the paper arm: a3 + a4 = 0.20 + 0.25 (a straight elbow is outside 15°-160°)."""
 MIN_ORIENTATION_SPREAD = 0.5
@@ -95,20 +92,20 @@ def _learn(arm: Arm, config: SweepConfig) -> None:
 def test_joint_targets_are_fk_of_q_within_limits(paper_arm: Arm) -> None:
     ts = joint_targets(paper_arm, 50, np.random.default_rng(7))
     assert paper_arm.within_limits(ts.q_source).all()
-    assert np.abs(paper_arm.fk(ts.q_source) - ts.poses).max() < TARGET_FK
+    assert np.abs(paper_arm.fk(ts.q_source) - ts.poses).max() < AGREEMENT.fk
     again = joint_targets(paper_arm, 50, np.random.default_rng(7))
     assert np.array_equal(ts.poses, again.poses)
 
 
 def test_shoulder_and_reach_of_paper_arm(paper_arm: Arm) -> None:
-    assert np.abs(shoulder_centre(paper_arm)).max() < TARGET_FK
+    assert np.abs(shoulder_centre(paper_arm)).max() < AGREEMENT.fk
     reach = arm_reach(paper_arm)
-    assert 0.97 * PAPER_REACH < reach <= PAPER_REACH + TARGET_FK, f"{reach=}"
+    assert 0.97 * PAPER_REACH < reach <= PAPER_REACH + AGREEMENT.fk, f"{reach=}"
 
 
 def test_so3_orientations_are_spread(rng: np.random.Generator) -> None:
     rot = so3_orientations(24)
-    assert np.abs(np.einsum("nji,njk->nik", rot, rot) - np.eye(3)).max() < TARGET_FK
+    assert np.abs(np.einsum("nji,njk->nik", rot, rot) - np.eye(3)).max() < AGREEMENT.fk
     pair = rotation_angle(np.einsum("aji,bjk->abik", rot, rot))
     np.fill_diagonal(pair, np.inf)
     assert pair.min() > MIN_ORIENTATION_SPREAD, f"{pair.min()=}"
@@ -194,10 +191,10 @@ def test_sweep_files_and_summary_match_table(
                 if np.isinf(value):
                     assert got is None, f"{solver=} {kind=} {field=}"
                 else:
-                    assert got == pytest.approx(value, rel=SUMMARY_MATCH), f"{solver=} {field=}"
+                    assert got == pytest.approx(value, rel=AGREEMENT.summary), f"{solver=} {field=}"
     joint_oracle = (cols["solver"] == "oracle") & (cols["target_set"] == "joint")
     assert cols["success"][joint_oracle].all()
-    assert (cols["position_error"][joint_oracle] < TARGET_FK).all()
+    assert (cols["position_error"][joint_oracle] < AGREEMENT.fk).all()
     grid_oracle = (cols["solver"] == "oracle") & (cols["target_set"] == "grid")
     assert not cols["success"][grid_oracle].any()
     assert np.isinf(cols["position_error"][grid_oracle]).all()

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from tolerances import AGREEMENT, ANALYTIC
 
 from arm_ik import analytic, branches
 from arm_ik.analytic import all_solutions, feasible_swivel, feasible_swivels, swivel_of
@@ -20,9 +21,7 @@ from arm_ik.swivel import (
     wrap,
 )
 
-# Named tolerances and sizes of this module, in one place.
-ROOT = 1e-12  # residual of k + c cos φ + s sin φ at a returned root
-END_PROBE = 1e-7  # [rad] probe distance either side of an interval end (accuracy goal 1e-6)
+# Sizes of this module, in one place (tolerances: tests/tolerances.py).
 GRID = 3601  # points of the brute-force cross-check grid
 SOLVER = "analytic"
 
@@ -32,15 +31,24 @@ def test_swivel_set_basics() -> None:
     assert s.contains(0.75) and not s.contains(0.0), f"{SOLVER=}"
     assert s.contains(math.pi) and s.contains(-math.pi + 1e-3), f"{SOLVER=} wraps at ±π"
     assert s.contains(0.75 + 2 * math.pi), f"{SOLVER=} wraps its argument"
-    assert abs(s.total_length - (math.pi - 2.0 + 0.5 + math.pi - 2.5)) < 1e-15, f"{SOLVER=}"
+    assert abs(s.total_length - (math.pi - 2.0 + 0.5 + math.pi - 2.5)) < AGREEMENT.rounding, (
+        f"{SOLVER=}"
+    )
     start, end = s.widest()  # type: ignore[misc]
-    assert abs(start - 2.5) < 1e-15 and abs(end - (2 * math.pi - 2.0)) < 1e-15, f"{SOLVER=}"
+    assert (
+        abs(start - 2.5) < AGREEMENT.rounding
+        and abs(end - (2 * math.pi - 2.0)) < AGREEMENT.rounding
+    ), f"{SOLVER=}"
     centre = s.center()
-    assert centre is not None and abs(wrap(centre) - wrap(0.5 * (start + end))) < 1e-15
+    assert (
+        centre is not None and abs(wrap(centre) - wrap(0.5 * (start + end))) < AGREEMENT.rounding
+    ), f"{SOLVER=}"
     empty = SwivelSet(np.zeros((0, 2)))
     assert empty.is_empty and empty.widest() is None and empty.center() is None, f"{SOLVER=}"
     full = SwivelSet(np.array([[-math.pi, math.pi]]))
-    assert full.center() == 0.0 and abs(full.total_length - 2 * math.pi) < 1e-15, f"{SOLVER=}"
+    assert full.center() == 0.0 and abs(full.total_length - 2 * math.pi) < AGREEMENT.rounding, (
+        f"{SOLVER=}"
+    )
     with pytest.raises(ValueError):
         SwivelSet(np.array([[1.0, 0.5]]))
     with pytest.raises(ValueError):
@@ -52,7 +60,7 @@ def test_trig_roots(rng: np.random.Generator) -> None:
     roots = trig_roots(k, c, s)
     has = ~np.isnan(roots)
     residual = np.abs(k[:, None] + c[:, None] * np.cos(roots) + s[:, None] * np.sin(roots))
-    assert residual[has].max() < ROOT, f"{SOLVER=}"
+    assert residual[has].max() < ANALYTIC.root, f"{SOLVER=}"
     expected = np.abs(k) <= np.hypot(c, s)
     assert (has.all(axis=1) == expected).all(), f"{SOLVER=} roots exist iff |k| <= hypot(c, s)"
     assert np.isnan(trig_roots(1.0, 0.0, 0.0)).all(), f"{SOLVER=} constant equation"
@@ -63,12 +71,12 @@ def test_vectorised_selection_matches_swivel_set() -> None:
     flags = np.array([[True, False, True, False, True]])
     centre, width = widest_centers(breaks, flags)
     s = SwivelSet.from_gaps(breaks[0], flags[0])
-    assert abs(centre[0] - s.center()) < 1e-15, f"{SOLVER=}"  # type: ignore[operator]
+    assert abs(centre[0] - s.center()) < AGREEMENT.rounding, f"{SOLVER=}"  # type: ignore[operator]
     assert abs(width[0] - (math.pi - 2.0 + math.pi - 2.5)) < 1e-12, f"{SOLVER=}"
     point, _ = nearest_feasible(breaks, flags, np.array([0.0]))
-    assert abs(point[0] - (0.5 + 1e-7)) < 1e-15, f"{SOLVER=} nearest end moved inside"
+    assert abs(point[0] - (0.5 + 1e-7)) < AGREEMENT.rounding, f"{SOLVER=} nearest end moved inside"
     point, _ = nearest_feasible(breaks, flags, np.array([0.7]))
-    assert abs(point[0] - 0.7) < 1e-15, f"{SOLVER=} a feasible swivel is kept"
+    assert abs(point[0] - 0.7) < AGREEMENT.rounding, f"{SOLVER=} a feasible swivel is kept"
 
 
 @pytest.mark.parametrize("name", ["human-left", "human-right"])
@@ -90,7 +98,9 @@ def test_feasible_set_matches_dense_grid_and_ends_are_exact(
         ends = [e for e in s.intervals.ravel() if abs(abs(e) - math.pi) > 1e-12]
         if not ends:
             continue
-        probes = np.array([[e - END_PROBE, e + END_PROBE] for e in ends]).ravel()
+        probes = np.array(
+            [[e - ANALYTIC.swivel_end, e + ANALYTIC.swivel_end] for e in ends]
+        ).ravel()
         sol = all_solutions(arm, np.repeat(target[None], probes.size, axis=0), probes)
         feasible = sol.valid.any(axis=1).reshape(-1, 2)
         assert (feasible[:, 0] != feasible[:, 1]).all(), f"{SOLVER=} {name=} inexact end"
