@@ -280,7 +280,8 @@ ON_CIRCLE = 1e-9
 @pytest.mark.parametrize("model", ["paper", "human-left"])
 def test_swivel_arcs_lie_on_the_swivel_circle(model: str, tmp_path: Path) -> None:
     from arm_ik import analytic, load_arm
-    from arm_ik.plots import _elbows, _joint_points, plot_arm_3d, plot_feasible_swivel, save
+    from arm_ik.plots import plot_arm_3d, plot_feasible_swivel, save
+    from arm_ik.plots.arm import _elbows, _joint_points
 
     arm = load_arm(model)
     ts = joint_targets(arm, 4, np.random.default_rng(11))
