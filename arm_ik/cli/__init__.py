@@ -11,10 +11,10 @@ import sys
 from collections.abc import Sequence
 from types import ModuleType
 
-from arm_ik.cli import fk, sweep, urdf
+from arm_ik.cli import capmap, fk, sweep, urdf
 from arm_ik.exceptions import ArmIKError
 
-COMMANDS: dict[str, ModuleType] = {"urdf": urdf, "fk": fk, "sweep": sweep}
+COMMANDS: dict[str, ModuleType] = {"urdf": urdf, "fk": fk, "sweep": sweep, "capmap": capmap}
 """Command name → module."""
 
 

@@ -17,6 +17,14 @@ from arm_ik.plots.arm import (
     plot_paper_statuses,
     plot_reach_swivel,
 )
+from arm_ik.plots.capability import (
+    plot_capability,
+    plot_capability_3d,
+    plot_capability_slices,
+    plot_cells_found,
+    plot_orientation_sphere,
+    plot_reachability_histogram,
+)
 from arm_ik.plots.sweep import (
     plot_error_cdfs,
     plot_reachability,
@@ -29,11 +37,17 @@ from arm_ik.plots.sweep import (
 __all__ = [
     "STATUS_POINTS",
     "plot_arm_3d",
+    "plot_capability",
+    "plot_capability_3d",
+    "plot_capability_slices",
+    "plot_cells_found",
     "plot_error_cdfs",
     "plot_feasible_swivel",
+    "plot_orientation_sphere",
     "plot_paper_statuses",
     "plot_reach_swivel",
     "plot_reachability",
+    "plot_reachability_histogram",
     "plot_sweep",
     "plot_times",
     "plot_vs_distance",

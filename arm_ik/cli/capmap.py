@@ -1,0 +1,112 @@
+"""``arm-ik capmap``: the exact capability map of an S-R-S arm; a Zarr store, a summary, plots."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from arm_ik.exceptions import ArmIKError, InvalidInputError
+from arm_ik.model import BUILTIN_MODELS, load_arm
+
+HELP = "build the exact capability map (voxels × orientations) of an S-R-S arm"
+DESCRIPTION = (
+    "Solve every cell (voxel × hand orientation) of the reach of an S-R-S arm exactly and "
+    "write OUT/capmap.zarr (xarray/Zarr), capmap_summary.json/.md and plots/. An interrupted "
+    "map resumes when rerun with the same arguments."
+)
+DEFAULT_OUT = "results/capmap"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The command's arguments."""
+    from arm_ik.capability.spec import DEFAULT_ORIENTATIONS, DEFAULT_RESOLUTION
+
+    p.add_argument("--model", default="human-left",
+                   help=f"{' | '.join(BUILTIN_MODELS)} | PATH (.toml or .urdf) "
+                        "(default: human-left)")  # fmt: skip
+    p.add_argument("--resolution", type=float, default=DEFAULT_RESOLUTION, metavar="M",
+                   help="voxel edge [m] (default: %(default)s; 0.025 for research)")  # fmt: skip
+    p.add_argument("--orientations", type=int, default=None, metavar="N",
+                   help="uniform SO(3) orientations per voxel, super-Fibonacci "
+                        f"(default: {DEFAULT_ORIENTATIONS})")  # fmt: skip
+    p.add_argument(
+        "--directions",
+        type=int,
+        default=None,
+        metavar="K",
+        help="Zacharias set: approach directions per voxel (with --rolls)",
+    )
+    p.add_argument(
+        "--rolls",
+        type=int,
+        default=None,
+        metavar="R",
+        help="Zacharias set: rolls about each approach direction (with --directions)",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        metavar="W",
+        help="threads computing chunks; results do not depend on it (default: 1)",
+    )
+    p.add_argument("--chunk-voxels", type=int, default=None, metavar="B",
+                   help="edge of a chunk's voxel block, the unit of resuming (default: about "
+                        "131,072 cells per chunk)")  # fmt: skip
+    p.add_argument("--out", default=DEFAULT_OUT, help=f"output directory (default: {DEFAULT_OUT})")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a map with other settings found in OUT")  # fmt: skip
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    bar = p.add_mutually_exclusive_group()
+    bar.add_argument("--progress", action="store_true", default=None,
+                     help="show a progress bar (default: when stderr is a terminal)")  # fmt: skip
+    bar.add_argument("--no-progress", action="store_false", dest="progress",
+                     help="no progress bar")  # fmt: skip
+
+
+def spec_from_args(args: argparse.Namespace) -> object:
+    """The :class:`~arm_ik.capability.MapSpec` the arguments describe."""
+    from arm_ik.capability import MapSpec
+    from arm_ik.capability.spec import DEFAULT_ORIENTATIONS
+
+    zacharias = args.directions is not None or args.rolls is not None
+    if zacharias and args.orientations is not None:
+        raise InvalidInputError("--orientations", "either --orientations N or --directions K "
+                                "--rolls R", "both")  # fmt: skip
+    if zacharias and (args.directions is None or args.rolls is None):
+        raise InvalidInputError("--directions/--rolls", "both --directions K and --rolls R",
+                                "only one")  # fmt: skip
+    orientations = None if zacharias else (
+        DEFAULT_ORIENTATIONS if args.orientations is None else args.orientations)  # fmt: skip
+    return MapSpec(model=args.model, resolution=args.resolution, orientations=orientations,
+                   directions=args.directions, rolls=args.rolls,
+                   chunk_voxels=args.chunk_voxels)  # fmt: skip
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build (or resume) the map, print its one-line summary and draw its plots."""
+    from arm_ik.capability import MapSpec, build_map
+
+    spec = spec_from_args(args)
+    assert isinstance(spec, MapSpec)
+    arm = load_arm(args.model)
+    out = Path(args.out)
+    try:
+        summary = build_map(arm, spec, out, workers=args.workers, overwrite=args.overwrite,
+                            progress=args.progress)  # fmt: skip
+    except KeyboardInterrupt:
+        print(f"arm-ik: interrupted; finished chunks are kept in {out}; rerun the same command "
+              "to resume", file=sys.stderr)  # fmt: skip
+        return 130
+    print(summary.line())
+    if not args.no_plots:
+        from arm_ik import plots  # matplotlib is slow to import: only when drawing
+
+        try:
+            paths = plots.plot_capability(out)
+        except OSError as err:
+            raise ArmIKError(f"cannot write plots to {out / 'plots'}: {err.strerror}") from None
+        print(f"plots: {', '.join(p.name for p in paths if p.suffix == '.png')} in {out / 'plots'}")
+    print(f"map: {summary.path} (arm_ik.capability.load); summary: {out / 'capmap_summary.md'}")
+    return 0
