@@ -427,7 +427,8 @@ def _template(arm: Arm, plan: MapPlan, fingerprint: str) -> xr.Dataset:
         "n_orientations": m, "directions": plan.spec.directions or 0,
         "rolls": plan.spec.rolls or 0, "approach_axis_in_tip": oset.axis.tolist(),
         "shoulder_centre_m": grid.origin.tolist(), "reach_min_m": plan.reach_min,
-        "reach_max_m": plan.reach_max, "tip_distance_range_m": [grid.r_min, grid.r_max],
+        "reach_max_m": plan.reach_max, "wrist_centre_in_tip_m": plan.wrist_offset.tolist(),
+        "tip_distance_range_m": [grid.r_min, grid.r_max],
         "chunk_voxels": plan.chunk_voxels, "fingerprint": fingerprint,
         "spec": json.dumps(plan.spec.as_dict()), "versions": versions(),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
@@ -464,6 +465,8 @@ def load(path: str | Path, *, allow_incomplete: bool = False) -> xr.Dataset:
         raise CapabilityMapError(f"no readable capability map at {path} ({err})") from None
     if "reachable" not in ds or "fingerprint" not in ds.attrs:
         raise CapabilityMapError(f"{path} is a Zarr store but not a capability map")
+    for name in list(ds.coords):
+        ds[name].load()  # 1-D and small (quaternions, approach axes): keep them in memory
     if not allow_incomplete and not ds.attrs.get("complete", False):
         raise CapabilityMapError(
             f"the capability map at {path} is incomplete (its run was interrupted); rerun the "

@@ -1,0 +1,374 @@
+"""Checks of a capability map against independent answers (the numbers of ``docs/capability.md``).
+
+* :func:`check_soundness`: random cells marked reachable are solved by
+  ``solve(method="analytic")`` at :func:`~arm_ik.capability.cell_pose`, judged by Pinocchio FK;
+* :func:`check_completeness`: random cells marked unreachable, among those whose wrist centre is
+  within the reach (only the joint limits can rule them out), are given to the tuned DLS with
+  random restarts, which must never succeed — a success is a bug to investigate, not a
+  statistic, and is returned with its cell;
+* :func:`compare_sampled_maps`: at equal compute time on one core, the exact map against an
+  FK-sampled map (uniform ``q`` within the limits binned into the same voxels and orientation
+  bins, RM4D/Zacharias style) and a DLS-built map on a coarse grid: the fraction of truly
+  reachable cells each finds, along time;
+* :func:`orientation_uniformity`: covering radius of an orientation set, measured with random
+  probes, against the volume bound and a random set of the same size.
+
+Cells are sampled chunk by chunk (a seeded random key per eligible cell, the ``n`` smallest
+kept), so a map is never loaded whole; :func:`compare_sampled_maps` does hold one boolean per
+cell (it is a validation tool for maps up to ~10^8 cells).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from arm_ik.capability.compute import compute_chunk, plan_map
+from arm_ik.capability.orientations import (
+    OrientationSet,
+    covering_bound,
+    covering_radius,
+    matrix_to_quaternion,
+    nearest_orientation,
+    quaternion_to_matrix,
+    uniform_quaternions,
+)
+from arm_ik.capability.spec import MapSpec
+from arm_ik.capability.store import cell_pose
+from arm_ik.exceptions import InvalidInputError
+from arm_ik.model import Arm
+from arm_ik.solve import solve
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+SOUNDNESS_TOLERANCE = 1e-10
+"""Largest Pinocchio-FK error [m, rad] a reachable cell's analytic solution may have."""
+COMPLETENESS_BUDGET = 0.02
+"""DLS time budget per cell [s] in :func:`check_completeness` (4× the tuned preset's 5 ms)."""
+CELL_KINDS = ("reachable", "unreachable")
+
+
+# --------------------------------------------------------------------------- sampling
+
+
+def _blocks(ds: xr.Dataset) -> list[tuple[slice, slice, slice]]:
+    b = int(ds.attrs["chunk_voxels"])
+    side = ds.sizes["x"]
+    starts = range(0, side, b)
+    return [(slice(i, i + b), slice(j, j + b), slice(k, k + b))
+            for i in starts for j in starts for k in starts]  # fmt: skip
+
+
+def _wrist_in_reach(ds: xr.Dataset, block: tuple[slice, slice, slice]) -> NDArray[np.bool_]:
+    """Whether each cell's wrist centre is within ``[reach_min, reach_max]``, (bx, by, bz, M)."""
+    quat = np.stack([np.asarray(ds[f"quat_{c}"].values) for c in "xyzw"], axis=1)
+    rc = quaternion_to_matrix(quat) @ np.asarray(ds.attrs["wrist_centre_in_tip_m"])
+    ax = [np.asarray(ds[d].values)[block[k]] for k, d in enumerate("xyz")]
+    p = np.stack(np.meshgrid(*ax, indexing="ij"), axis=-1)
+    dist = np.linalg.norm(p[..., None, :] + rc - np.asarray(ds.attrs["shoulder_centre_m"]), axis=-1)
+    return np.asarray((dist >= ds.attrs["reach_min_m"]) & (dist <= ds.attrs["reach_max_m"]))
+
+
+def sample_cells(ds: xr.Dataset, n: int, *, kind: str = "reachable",
+                 seed: int = 0) -> NDArray[np.int64]:  # fmt: skip
+    """``n`` distinct random cells ``(ix, iy, iz, io)`` of a kind, shape (≤ n, 4), sorted.
+
+    Args:
+        ds: a map (:func:`~arm_ik.capability.load`).
+        n: how many (fewer when fewer exist).
+        kind: ``"reachable"``, or ``"unreachable"``: unreachable cells whose wrist centre is
+            within ``[reach_min, reach_max]`` of the shoulder (the distance alone allows them).
+        seed: seed of the sample.
+    """
+    if kind not in CELL_KINDS:
+        raise InvalidInputError("kind", f"one of {CELL_KINDS}", repr(kind))
+    keys = np.empty(0)
+    cells = np.empty((0, 4), dtype=np.int64)
+    for c, block in enumerate(_blocks(ds)):
+        reach = np.asarray(ds["reachable"].isel(x=block[0], y=block[1], z=block[2]).values)
+        eligible = reach if kind == "reachable" else ~reach & _wrist_in_reach(ds, block)
+        found = np.argwhere(eligible)
+        if not found.size:
+            continue
+        found[:, :3] += [s.start for s in block]
+        keys = np.concatenate([keys, np.random.default_rng([seed, c]).random(len(found))])
+        cells = np.concatenate([cells, found])
+        if keys.size > n:
+            keep = np.argpartition(keys, n)[:n]
+            keys, cells = keys[keep], cells[keep]
+    order = np.lexsort(cells.T[::-1])
+    return np.asarray(cells[order], dtype=np.int64)
+
+
+def cell_poses(ds: xr.Dataset, cells: NDArray[np.int64]) -> NDArray[np.float64]:
+    """:func:`~arm_ik.capability.cell_pose` of each cell (N, 4), shape (N, 4, 4)."""
+    return np.array([cell_pose(ds, *(int(v) for v in c)) for c in cells]).reshape(-1, 4, 4)
+
+
+# --------------------------------------------------------------------------- soundness
+
+
+@dataclass(frozen=True)
+class SoundnessReport:
+    """Reachable cells solved by ``solve(method="analytic")``.
+
+    Attributes:
+        cells: the cells checked, shape (N, 4).
+        success: the solve succeeded with both errors ≤ ``tolerance``, shape (N,).
+        position_error: Pinocchio FK error [m], shape (N,).
+        orientation_error: Pinocchio FK error [rad], shape (N,).
+        tolerance: the bound on both errors.
+    """
+
+    cells: NDArray[np.int64]
+    success: NDArray[np.bool_]
+    position_error: NDArray[np.float64]
+    orientation_error: NDArray[np.float64]
+    tolerance: float
+
+    @property
+    def failures(self) -> NDArray[np.int64]:
+        """The cells that failed, shape (F, 4)."""
+        return np.asarray(self.cells[~self.success])
+
+
+def check_soundness(arm: Arm, ds: xr.Dataset, n: int = 1000, *, seed: int = 0,
+                    tolerance: float = SOUNDNESS_TOLERANCE) -> SoundnessReport:  # fmt: skip
+    """Solve ``n`` random reachable cells with the analytic solver and judge them by FK."""
+    cells = sample_cells(ds, n, kind="reachable", seed=seed)
+    poses = cell_poses(ds, cells)
+    res = solve(arm, poses, "analytic", position_tolerance=tolerance,
+                orientation_tolerance=tolerance)  # fmt: skip
+    pos, ori = np.asarray(res.position_error), np.asarray(res.orientation_error)
+    ok = np.asarray(res.success) & (pos <= tolerance) & (ori <= tolerance)
+    return SoundnessReport(cells, ok, pos, ori, tolerance)
+
+
+# --------------------------------------------------------------------------- completeness
+
+
+@dataclass(frozen=True)
+class CompletenessReport:
+    """Unreachable cells given to DLS with restarts.
+
+    Attributes:
+        cells: the cells checked, shape (N, 4).
+        success: DLS reached the cell's pose within the judge's tolerances and the joint limits,
+            shape (N,) — every True is a cell the map got wrong, or a tolerance effect to explain.
+        q: DLS's configuration [rad], shape (N, 7).
+        position_error: [m], shape (N,). orientation_error: [rad], shape (N,).
+        seconds: DLS wall time [s].
+        options: the DLS options used.
+    """
+
+    cells: NDArray[np.int64]
+    success: NDArray[np.bool_]
+    q: NDArray[np.float64]
+    position_error: NDArray[np.float64]
+    orientation_error: NDArray[np.float64]
+    seconds: float
+    options: dict[str, Any] = field(default_factory=dict)
+
+
+def check_completeness(arm: Arm, ds: xr.Dataset, n: int = 2000, *, seed: int = 0,
+                       time_budget: float = COMPLETENESS_BUDGET,
+                       workers: int = 1) -> CompletenessReport:  # fmt: skip
+    """Give ``n`` random unreachable cells (wrist centre within reach) to tuned DLS with restarts.
+
+    DLS uses the ``"tuned"`` preset (full steps, λ = 1e-6, joint limits kept, up to 500 random
+    restarts) with ``time_budget`` per cell, and is judged by the common rule (1e-5 m, 1e-5 rad,
+    within the limits).
+    """
+    cells = sample_cells(ds, n, kind="unreachable", seed=seed)
+    poses = cell_poses(ds, cells)
+    options: dict[str, Any] = {"preset": "tuned", "time_budget": time_budget, "workers": workers}
+    start = time.perf_counter()
+    res = solve(arm, poses, "dls", **options)
+    return CompletenessReport(cells=cells, success=np.asarray(res.success), q=np.asarray(res.q),
+                              position_error=np.asarray(res.position_error),
+                              orientation_error=np.asarray(res.orientation_error),
+                              seconds=time.perf_counter() - start, options=options)  # fmt: skip
+
+
+# --------------------------------------------------------------------------- sampled maps
+
+
+@dataclass(frozen=True)
+class SampledComparison:
+    """The exact map against sampled maps at equal compute time (one core).
+
+    Attributes:
+        truly_reachable: reachable cells of the exact map.
+        exact_seconds: time of the exact map [s] (every chunk, one thread).
+        budget: time given to each sampled map [s].
+        curves: method → (seconds, truly reachable cells found) along its run.
+        fk_samples: configurations drawn by the FK-sampled map.
+        fk_false: cells the FK-sampled map marks that are not reachable at their centre pose.
+        dls_cells: cells the DLS map tried.
+        dls_false: DLS successes on cells the exact map marks unreachable (should be 0).
+        dls_stride: the DLS map's coarse grid takes every ``dls_stride``-th voxel per axis.
+    """
+
+    truly_reachable: int
+    exact_seconds: float
+    budget: float
+    curves: dict[str, tuple[list[float], list[int]]]
+    fk_samples: int
+    fk_false: int
+    dls_cells: int
+    dls_false: int
+    dls_stride: int
+
+    def found(self, method: str) -> float:
+        """Fraction of the truly reachable cells ``method`` found within the budget."""
+        seconds, found = self.curves[method]
+        within = [f for s, f in zip(seconds, found, strict=True) if s <= self.budget + 1e-9]
+        return (within[-1] if within else 0) / max(self.truly_reachable, 1)
+
+
+EXACT, FK_SAMPLED, DLS_MAP = "exact (this map)", "FK-sampled (RM4D style)", "DLS on a coarse grid"
+
+
+def compare_sampled_maps(arm: Arm, spec: MapSpec, *, budget: float | None = None, seed: int = 0,
+                         dls_stride: int = 2, fk_batch: int = 20000,
+                         dls_batch: int = 32) -> SampledComparison:  # fmt: skip
+    """Build the exact map of ``spec`` in memory, then two sampled maps in the same time.
+
+    Args:
+        arm: the arm.
+        spec: the map (its cells are the bins of the sampled maps).
+        budget: time per sampled map [s] (default: the exact map's own time).
+        seed: seed of the FK samples and of the DLS cell order.
+        dls_stride: the DLS map tries the cells of every ``dls_stride``-th voxel per axis
+            (through the shoulder), in random order; it is given the exact reach test too.
+        fk_batch: configurations per FK batch.
+        dls_batch: cells per DLS call.
+    """
+    plan = plan_map(arm, spec)
+    grid, m = plan.grid, len(plan.orientations)
+    truth = np.zeros(plan.n_cells, dtype=bool)
+    in_reach = np.zeros(grid.shape, dtype=bool)
+    exact_t, exact_f, total = [0.0], [0], 0
+    for i in range(plan.n_chunks):
+        res = compute_chunk(arm, plan, i)
+        bx, by, bz = res.block
+        flat = np.ravel_multi_index(np.meshgrid(*(np.arange(grid.side)[s] for s in res.block),
+                                                indexing="ij"), grid.shape)  # fmt: skip
+        truth.reshape(-1, m)[flat.ravel()] = res.arrays["reachable"].reshape(-1, m)
+        in_reach[bx, by, bz] = res.arrays["in_reach"]
+        total += res.counts["cells_reachable"]
+        exact_t.append(exact_t[-1] + res.seconds)
+        exact_f.append(total)
+    limit = exact_t[-1] if budget is None else float(budget)
+    curves: dict[str, tuple[list[float], list[int]]] = {EXACT: (exact_t, exact_f)}
+    fk_t, fk_f, samples, false = _fk_sampled(arm, plan, truth, limit, seed, fk_batch)
+    curves[FK_SAMPLED] = (fk_t, fk_f)
+    dls_t, dls_f, tried, dls_false = _dls_map(arm, plan, truth, in_reach, limit, seed,
+                                              dls_stride, dls_batch)  # fmt: skip
+    curves[DLS_MAP] = (dls_t, dls_f)
+    return SampledComparison(truly_reachable=total, exact_seconds=exact_t[-1], budget=limit,
+                             curves=curves, fk_samples=samples, fk_false=false, dls_cells=tried,
+                             dls_false=dls_false, dls_stride=dls_stride)  # fmt: skip
+
+
+def _fk_sampled(arm: Arm, plan: Any, truth: NDArray[np.bool_], limit: float, seed: int,
+                batch: int) -> tuple[list[float], list[int], int, int]:  # fmt: skip
+    grid, quats, m = plan.grid, plan.orientations.quaternions, len(plan.orientations)
+    hit = np.zeros(truth.size, dtype=bool)
+    rng = np.random.default_rng(seed)
+    times, found, count, samples = [0.0], [0], 0, 0
+    start = time.perf_counter()
+    while time.perf_counter() - start < limit:
+        poses = arm.fk(arm.random_q(batch, rng))
+        idx = np.rint((poses[:, :3, 3] - grid.origin) / grid.resolution).astype(np.int64)
+        idx += grid.half
+        inside = np.all((idx >= 0) & (idx < grid.side), axis=1)
+        orient = nearest_orientation(quats, matrix_to_quaternion(poses[inside, :3, :3]))
+        cells = np.ravel_multi_index(idx[inside].T, grid.shape) * m + orient
+        new = np.unique(cells[~hit[cells]])
+        hit[new] = True
+        count += int(np.count_nonzero(truth[new]))
+        samples += batch
+        times.append(time.perf_counter() - start)
+        found.append(count)
+    return times, found, samples, int(np.count_nonzero(hit & ~truth))
+
+
+def _dls_map(arm: Arm, plan: Any, truth: NDArray[np.bool_], in_reach: NDArray[np.bool_],
+             limit: float, seed: int, stride: int,
+             batch: int) -> tuple[list[float], list[int], int, int]:  # fmt: skip
+    grid, oset = plan.grid, plan.orientations
+    m = len(oset)
+    on = (np.arange(grid.side) - grid.half) % stride == 0
+    coarse = in_reach & on[:, None, None] & on[None, :, None] & on[None, None, :]
+    voxels = np.flatnonzero(coarse)
+    centres = grid.origin + grid.resolution * (np.argwhere(coarse) - grid.half)
+    wrist = centres[:, None, :] + oset.rotations @ plan.wrist_offset - plan.shoulder
+    dist = np.linalg.norm(wrist, axis=-1)
+    vi, oi = np.nonzero((dist >= plan.reach_min) & (dist <= plan.reach_max))
+    order = np.random.default_rng(seed).permutation(vi.size)
+    vi, oi = vi[order], oi[order]
+    times, found, count, false, tried = [0.0], [0], 0, 0, 0
+    start = time.perf_counter()
+    while time.perf_counter() - start < limit and tried < vi.size:
+        sl = slice(tried, tried + batch)
+        poses = np.tile(np.eye(4), (len(vi[sl]), 1, 1))
+        poses[:, :3, :3] = oset.rotations[oi[sl]]
+        poses[:, :3, 3] = centres[vi[sl]]
+        ok = np.asarray(solve(arm, poses, "dls").success)
+        cells = voxels[vi[sl]] * m + oi[sl]
+        count += int(np.count_nonzero(ok & truth[cells]))
+        false += int(np.count_nonzero(ok & ~truth[cells]))
+        tried += len(cells)
+        times.append(time.perf_counter() - start)
+        found.append(count)
+    return times, found, tried, false
+
+
+# --------------------------------------------------------------------------- uniformity
+
+
+@dataclass(frozen=True)
+class UniformityReport:
+    """How evenly an orientation set covers SO(3).
+
+    Attributes:
+        n: rotations in the set.
+        covering_radius: largest angle [rad] from a probe to its nearest rotation of the set
+            (a lower estimate of the true covering radius, from ``probes`` random probes).
+        mean_distance: mean of those angles [rad].
+        bound: smallest covering radius any ``n`` rotations can have [rad]
+            (:func:`~arm_ik.capability.orientations.covering_bound`).
+        random_covering_radius: the same measure for ``n`` Haar-random rotations [rad].
+        probes: number of probes.
+    """
+
+    n: int
+    covering_radius: float
+    mean_distance: float
+    bound: float
+    random_covering_radius: float
+    probes: int
+
+    @property
+    def ratio(self) -> float:
+        """Covering radius / bound (1 is optimal)."""
+        return self.covering_radius / self.bound
+
+
+def orientation_uniformity(oset: OrientationSet, *, probes: int = 200_000,
+                           seed: int = 0) -> UniformityReport:  # fmt: skip
+    """Measure the covering radius of ``oset`` with Haar-random probes (seeded)."""
+    rng = np.random.default_rng(seed)
+    probe = uniform_quaternions(probes, rng)
+    dist = covering_radius(oset.quaternions, probe)
+    random_set = uniform_quaternions(len(oset), rng)
+    return UniformityReport(n=len(oset), covering_radius=float(dist.max()),
+                            mean_distance=float(dist.mean()), bound=covering_bound(len(oset)),
+                            random_covering_radius=float(covering_radius(random_set, probe).max()),
+                            probes=probes)  # fmt: skip
