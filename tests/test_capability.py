@@ -48,7 +48,7 @@ from arm_ik.capability.validate import (
     sample_cells,
 )
 from arm_ik.cli import main
-from arm_ik.exceptions import InvalidInputError
+from arm_ik.exceptions import InvalidInputError, OutputError, OutputInUseError
 from arm_ik.model import models_dir
 from arm_ik.sweep.targets import so3_orientations
 
@@ -114,6 +114,17 @@ def test_voxel_variables_follow_from_the_cells(maps: dict[str, Path], name: str)
     assert np.array_equal(mean, a["swivel_measure_mean"]), f"{name=}"
     assert np.array_equal(measure.max(axis=-1), a["swivel_measure_max"]), f"{name=}"
     assert not reach[~a["in_reach"]].any(), f"{name=}: voxels out of reach hold no reachable cell"
+
+
+def test_a_world_frame_arm_gives_the_same_map_in_its_root_frame(
+    maps: dict[str, Path], tmp_path: Path
+) -> None:
+    arm = load_arm("human-left", frame="world")
+    assert arm.base is not None and not np.allclose(arm.base, np.eye(4))
+    build_map(arm, SPECS["human-so3"], tmp_path / "world", progress=False)
+    ref, got = _arrays(maps["human-so3"]), _arrays(tmp_path / "world")
+    assert all(ref[k].tobytes() == got[k].tobytes() for k in ref)
+    assert load(tmp_path / "world").attrs["root_frame"] == "left_clavicle"
 
 
 def test_voxels_out_of_reach_are_unreachable_everywhere_in_their_cube(
@@ -302,7 +313,7 @@ def test_a_locked_directory_is_refused(maps: dict[str, Path], tmp_path: Path) ->
     spec = SPECS["paper-so3"]
     arm = load_arm(spec.model)
     with MapStore.open(tmp_path / "m", arm, plan_map(arm, spec)):
-        with pytest.raises(CapabilityMapError, match="in use by process"):
+        with pytest.raises(OutputInUseError, match="in use by process"):
             build_map(arm, spec, tmp_path / "m", progress=False)
     assert not (tmp_path / "m/.arm-ik.lock").exists()
 
@@ -338,9 +349,9 @@ def _non_srs_model(tmp_path: Path) -> Path:
 
 def test_unaffordable_or_non_srs_maps_are_refused_before_writing(tmp_path: Path) -> None:
     arm = load_arm("human-left")
-    with pytest.raises(CapabilityMapError, match=r"too large.*TiB of disk"):
+    with pytest.raises(OutputError, match=r"too large.*TiB of disk"):
         build_map(arm, MapSpec(resolution=2e-4), tmp_path / "fine")
-    with pytest.raises(CapabilityMapError, match=r"1,000,000,000 orientations.*GiB of memory"):
+    with pytest.raises(OutputError, match=r"1,000,000,000 orientations.*GiB of memory"):
         build_map(arm, MapSpec(resolution=0.5, orientations=10**9), tmp_path / "many")
     with pytest.raises(CapabilityMapError, match="need the exact S-R-S solver"):
         build_map(load_arm(_non_srs_model(tmp_path)), MapSpec(), tmp_path / "bent")

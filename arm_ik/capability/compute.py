@@ -174,6 +174,8 @@ def plan_map(arm: Arm, spec: MapSpec) -> MapPlan:
 def compute_chunk(arm: Arm, plan: MapPlan, index: int) -> ChunkResult:
     """Every cell of chunk ``index``: a pure function of ``(arm, plan, index)``.
 
+    Every pose is in the arm's root frame, whatever the arm's base (:meth:`Arm.in_root`).
+
     Returns:
         The chunk's arrays (shapes ``(bx, by, bz, M)``, ``(bx, by, bz)`` and, for a Zacharias
         set, ``(bx, by, bz, K)``) and counts.
@@ -204,7 +206,7 @@ def compute_chunk(arm: Arm, plan: MapPlan, index: int) -> ChunkResult:
             poses[:, :3, :3] = oset.rotations[oi[sl]]
             poses[:, :3, 3] = p[vi[sl]]
             poses[:, 3, 3] = 1.0
-            part = swivel_partition(arm, poses)
+            part = swivel_partition(arm.in_root(), poses)  # the map is in the root frame
             flat_reach[cells[sl]] = part.feasible
             flat_measure[cells[sl]] = part.measure
             flat_branches[cells[sl]] = part.n_branches

@@ -95,7 +95,7 @@ def approach_axis(arm: Arm) -> NDArray[np.float64]:
     """The approach axis in the tip frame: the forearm direction (elbow → wrist) at ``q = 0``."""
     geom = srs_geometry(arm)
     forearm = geom.wrist_centre_home - geom.elbow_point_home
-    rotation = arm.fk(np.zeros(7))[:3, :3]
+    rotation = arm.in_root().fk(np.zeros(7))[:3, :3]
     axis = rotation.T @ (forearm / np.linalg.norm(forearm))
     return np.asarray(axis / np.linalg.norm(axis))
 

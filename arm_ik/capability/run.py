@@ -153,6 +153,7 @@ def build_map(
     estimate = estimate_resources(arm, spec, workers=workers)
     check_resources(estimate, out_dir, f"the map of {arm.name} at {spec.resolution:g} m × "
                     f"{spec.describe()}")  # fmt: skip
+    arm = arm.in_root()  # a map is in the arm's root frame, whatever its base
     plan = plan_map(arm, spec)
     srs_geometry(arm)  # cached here, before any thread reads it
     start = time.perf_counter()

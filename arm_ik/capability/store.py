@@ -17,22 +17,20 @@ An output directory holds:
   anything else (missing, damaged, foreign) is recomputed;
 * ``capmap_summary.json`` / ``.md``: the totals, once the map is complete.
 
-The directory is locked (``fcntl.flock`` on ``.arm-ik.lock``) while a run writes it. Every
-small file is written atomically (temporary name, then ``os.replace``). The helpers behind
-:class:`MapStore` (fingerprints, lock, atomic writes, resources) are private to this module so
-that they can later be swapped for the shared ones of ``arm_ik.sweep.integrity``.
+The rules are the sweeps' (:mod:`arm_ik.sweep.integrity`): SHA-256 fingerprints, every small
+file written atomically (temporary name, then ``os.replace``), the directory locked
+(:class:`~arm_ik.sweep.integrity.OutputLock`) while a run writes it, temporaries of a killed
+run removed, and a map larger than the machine's memory or disk refused before anything is
+written.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import datetime
 import hashlib
 import importlib.metadata
 import json
-import os
 import platform
-import secrets
 import shutil
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -57,6 +55,7 @@ from arm_ik.capability.orientations import quaternion_to_matrix
 from arm_ik.capability.spec import CapabilityMapError, MapSpec
 from arm_ik.exceptions import InvalidInputError, NotSRSError
 from arm_ik.model import Arm
+from arm_ik.sweep import integrity
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -65,7 +64,6 @@ MAP_NAME = "capmap.zarr"
 META_NAME = "capmap.json"
 CHUNKS_DIR = "capmap_chunks"
 SUMMARY_NAME = "capmap_summary"
-LOCK_NAME = ".arm-ik.lock"
 FORMAT = 1
 """Version of the layout; part of the fingerprint, so a change of layout never resumes."""
 CELL_WORKING_BYTES = 96
@@ -130,19 +128,10 @@ def check_resources(estimate: ResourceEstimate, directory: str | Path, what: str
     """Refuse a map whose memory or disk estimate exceeds what this machine has.
 
     Raises:
-        CapabilityMapError: naming the map, both estimates and what is available.
+        OutputError: naming the map, both estimates and what is available.
     """
-    mem_free = _available_memory()
-    disk_free = _free_disk(directory)
-    if (mem_free is None or estimate.memory <= mem_free) and estimate.disk <= disk_free:
-        return
-    mem_text = "unknown" if mem_free is None else _format_bytes(mem_free)
-    raise CapabilityMapError(
-        f"{what} ({estimate.describe()}) is too large for this machine: it needs about "
-        f"{_format_bytes(estimate.memory)} of memory ({mem_text} available) and "
-        f"{_format_bytes(estimate.disk)} of disk ({_format_bytes(disk_free)} free at "
-        f"{Path(directory)}); use a coarser --resolution or fewer orientations"
-    )
+    integrity.check_resources(f"{what} ({estimate.describe()})", memory=estimate.memory,
+                              disk=estimate.disk, directory=directory)  # fmt: skip
 
 
 # --------------------------------------------------------------------------- identity
@@ -163,7 +152,7 @@ def map_identity(arm: Arm, plan: MapPlan) -> dict[str, Any]:
         "grid": {"origin_m": plan.grid.origin.tolist(), "resolution_m": plan.grid.resolution,
                  "half": plan.grid.half, "r_min_m": plan.grid.r_min, "r_max_m": plan.grid.r_max},
         "orientations": {"kind": oset.kind, "count": len(oset), "approach_axis": oset.axis.tolist(),
-                         "sha256": _fingerprint(oset.quaternions)},
+                         "sha256": integrity.fingerprint(oset.quaternions)},
         "chunk_voxels": plan.chunk_voxels,
     }  # fmt: skip
 
@@ -188,12 +177,13 @@ class MapStore:
     Use :meth:`open`; then :meth:`is_done` / :meth:`write` per chunk and :meth:`finish`.
     """
 
-    def __init__(self, out_dir: Path, arm: Arm, plan: MapPlan, lock: _Lock) -> None:
+    def __init__(self, out_dir: Path, arm: Arm, plan: MapPlan,
+                 lock: integrity.OutputLock) -> None:  # fmt: skip
         self.out = out_dir
         self.arm = arm
         self.plan = plan
         self.identity = map_identity(arm, plan)
-        self.fingerprint = _fingerprint(self.identity)
+        self.fingerprint = integrity.fingerprint(self.identity)
         self._lock = lock
         self._group: Any = None
 
@@ -213,8 +203,9 @@ class MapStore:
         """Lock ``out_dir``, check it holds this map or none, create the store if needed.
 
         Raises:
-            CapabilityMapError: the directory cannot be written, is in use, or holds a map
-                with other settings (unless ``overwrite``: that map is deleted).
+            CapabilityMapError: the directory cannot be created, or holds a map with other
+                settings (unless ``overwrite``: that map is deleted).
+            OutputInUseError: another run holds the directory.
         """
         out = Path(out_dir)
         try:
@@ -222,7 +213,7 @@ class MapStore:
         except OSError as err:
             raise CapabilityMapError(f"cannot create output directory {out}: "
                                      f"{err.strerror or err}") from None  # fmt: skip
-        lock = _Lock(out).acquire()
+        lock = integrity.OutputLock(out).acquire()
         try:
             store = cls(out, arm, plan, lock)
             store._prepare(overwrite)
@@ -245,10 +236,9 @@ class MapStore:
             self._remove_outputs()
         elif overwrite:
             self._remove_outputs()
-        for d in (self.out, self.chunks_dir):
-            for tmp in d.glob(f"*{_TMP_SUFFIX}") if d.is_dir() else ():
-                tmp.unlink(missing_ok=True)  # left by a killed writer (we hold the lock)
         self.chunks_dir.mkdir(exist_ok=True)
+        for d in (self.out, self.chunks_dir):
+            integrity.remove_temporaries(d)  # left by a killed writer (we hold the lock)
         if not self._store_matches():
             shutil.rmtree(self.path, ignore_errors=True)
             for rec in self.chunks_dir.glob("*.json"):
@@ -256,7 +246,7 @@ class MapStore:
             self._create_store()
         meta = {"fingerprint": self.fingerprint, "identity": self.identity,
                 "versions": versions()}  # fmt: skip
-        _atomic_write_text(meta_path, json.dumps(meta, indent=2) + "\n")
+        integrity.atomic_write_text(meta_path, json.dumps(meta, indent=2) + "\n")
 
     def _remove_outputs(self) -> None:
         shutil.rmtree(self.path, ignore_errors=True)
@@ -297,7 +287,7 @@ class MapStore:
     def chunk_fingerprint(self, index: int) -> str:
         """Fingerprint of chunk ``index``: the map's, the index and the voxel slices."""
         block = [[s.start, s.stop] for s in self.plan.block(index)]
-        return _fingerprint(self.fingerprint, int(index), block)
+        return integrity.fingerprint(self.fingerprint, int(index), block)
 
     def record(self, index: int) -> dict[str, Any] | None:
         """The record of chunk ``index`` if it parses and carries the expected fingerprint."""
@@ -332,7 +322,7 @@ class MapStore:
         rec = {"index": result.index, "fingerprint": self.chunk_fingerprint(result.index),
                "digest": _digest(result.arrays), "counts": result.counts,
                "seconds": result.seconds}  # fmt: skip
-        _atomic_write_text(self._record_path(result.index), json.dumps(rec) + "\n")
+        integrity.atomic_write_text(self._record_path(result.index), json.dumps(rec) + "\n")
 
     def totals(self) -> dict[str, float]:
         """Sums of every record's counts and seconds (only valid records)."""
@@ -354,8 +344,10 @@ class MapStore:
         self.group.attrs.update({"complete": True, "summary": dict(summary)})
         self._group = None
         zarr.open_group(self.path, mode="r")  # re-read: the attributes parse
-        _atomic_write_text(self.out / f"{SUMMARY_NAME}.json", json.dumps(summary, indent=2) + "\n")
-        _atomic_write_text(self.out / f"{SUMMARY_NAME}.md", markdown)
+        integrity.atomic_write_text(
+            self.out / f"{SUMMARY_NAME}.json", json.dumps(summary, indent=2) + "\n"
+        )
+        integrity.atomic_write_text(self.out / f"{SUMMARY_NAME}.md", markdown)
 
     def _names(self) -> list[str]:
         names = [n for n in VARIABLES if n != "direction_reachable"]
@@ -496,54 +488,12 @@ def cell_pose(ds: xr.Dataset, ix: int, iy: int, iz: int, io: int) -> NDArray[np.
 
 # --------------------------------------------------------------------------- private helpers
 
-_TMP_SUFFIX = ".tmp"
-
-
-def _json_default(value: Any) -> Any:
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return dataclasses.asdict(value)
-    raise TypeError(f"cannot fingerprint a {type(value).__name__}")
-
-
-def _fingerprint(*items: Any) -> str:
-    """Hex SHA-256 of items (arrays by dtype, shape and bytes; the rest as canonical JSON)."""
-    digest = hashlib.sha256()
-    for item in items:
-        if isinstance(item, np.ndarray):
-            arr = np.ascontiguousarray(item)
-            parts = [json.dumps(["ndarray", arr.dtype.str, list(arr.shape)]).encode(),
-                     arr.tobytes()]  # fmt: skip
-        else:
-            parts = [b"json", json.dumps(item, sort_keys=True, separators=(",", ":"),
-                                         default=_json_default).encode()]  # fmt: skip
-        for part in parts:
-            digest.update(len(part).to_bytes(8, "little"))
-            digest.update(part)
-    return digest.hexdigest()
-
 
 def _digest(arrays: Mapping[str, NDArray[np.generic]]) -> str:
     items: list[Any] = []
     for name in sorted(arrays):
         items += [name, np.asarray(arrays[name])]
-    return _fingerprint(*items)
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}-{secrets.token_hex(4)}{_TMP_SUFFIX}")
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    except OSError as err:
-        tmp.unlink(missing_ok=True)
-        raise CapabilityMapError(f"cannot write {path}: {err.strerror or err}") from None
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    return integrity.fingerprint(*items)
 
 
 def _read_json(path: Path) -> dict[str, Any] | None:
@@ -563,69 +513,3 @@ def _differences(old: Mapping[str, Any], new: Mapping[str, Any], prefix: str = "
         elif json.dumps(a, sort_keys=True) != json.dumps(b, sort_keys=True):
             out.append(f"{prefix}{key}")
     return out
-
-
-class _Lock:
-    """Exclusive non-blocking ``flock`` on ``directory/.arm-ik.lock`` (dropped at exit)."""
-
-    def __init__(self, directory: Path) -> None:
-        self.path = directory / LOCK_NAME
-        self._fd: int | None = None
-
-    def acquire(self) -> _Lock:
-        import fcntl
-
-        try:
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
-        except OSError as err:
-            raise CapabilityMapError(f"cannot create {self.path}: {err.strerror}") from None
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            text = os.read(fd, 32).decode(errors="replace").strip()
-            os.close(fd)
-            holder = f"process {text}" if text.isdigit() else "another process"
-            raise CapabilityMapError(f"{self.path.parent} is in use by {holder}; wait for it "
-                                     "or use another --out") from None  # fmt: skip
-        os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()}\n".encode())
-        self._fd = fd
-        return self
-
-    def release(self) -> None:
-        if self._fd is None:
-            return
-        fd, self._fd = self._fd, None
-        try:
-            self.path.unlink(missing_ok=True)
-        finally:
-            os.close(fd)
-
-
-def _available_memory() -> int | None:
-    try:
-        with open("/proc/meminfo", encoding="ascii") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        return None
-
-
-def _free_disk(path: str | Path) -> int:
-    p = Path(path).absolute()
-    while not p.exists() and p != p.parent:
-        p = p.parent
-    return int(shutil.disk_usage(p).free)
-
-
-def _format_bytes(n: float) -> str:
-    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
-        if abs(n) < 1024 or unit == "PiB":
-            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
-        n /= 1024
-    return f"{n:.1f} PiB"  # pragma: no cover

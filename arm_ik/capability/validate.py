@@ -142,7 +142,7 @@ def check_soundness(arm: Arm, ds: xr.Dataset, n: int = 1000, *, seed: int = 0,
     """Solve ``n`` random reachable cells with the analytic solver and judge them by FK."""
     cells = sample_cells(ds, n, kind="reachable", seed=seed)
     poses = cell_poses(ds, cells)
-    res = solve(arm, poses, "analytic", position_tolerance=tolerance,
+    res = solve(arm.in_root(), poses, "analytic", position_tolerance=tolerance,
                 orientation_tolerance=tolerance)  # fmt: skip
     pos, ori = np.asarray(res.position_error), np.asarray(res.orientation_error)
     ok = np.asarray(res.success) & (pos <= tolerance) & (ori <= tolerance)
@@ -188,7 +188,7 @@ def check_completeness(arm: Arm, ds: xr.Dataset, n: int = 2000, *, seed: int = 0
     poses = cell_poses(ds, cells)
     options: dict[str, Any] = {"preset": "tuned", "time_budget": time_budget, "workers": workers}
     start = time.perf_counter()
-    res = solve(arm, poses, "dls", **options)
+    res = solve(arm.in_root(), poses, "dls", **options)
     return CompletenessReport(cells=cells, success=np.asarray(res.success), q=np.asarray(res.q),
                               position_error=np.asarray(res.position_error),
                               orientation_error=np.asarray(res.orientation_error),
@@ -249,6 +249,7 @@ def compare_sampled_maps(arm: Arm, spec: MapSpec, *, budget: float | None = None
         fk_batch: configurations per FK batch.
         dls_batch: cells per DLS call.
     """
+    arm = arm.in_root()  # cells are in the root frame
     plan = plan_map(arm, spec)
     grid, m = plan.grid, len(plan.orientations)
     truth = np.zeros(plan.n_cells, dtype=bool)
