@@ -22,6 +22,7 @@ KEY_FIGURES = {
     "02_accuracy": ("02_accuracy_error_cdfs.png", "nb02_error_cdfs.png"),
     "03_reachability": ("03_reachability_human_left.png", "nb03_reachability_human_left.png"),
     "04_human_arm": ("04_human_reach_swivel.png", "human_reach_swivel.png"),
+    "05_capability_map": ("05_capmap_slices.png", "nb05_capmap_slices.png"),
 }
 """Notebook → (figure it writes, name of its copy in docs/img/)."""
 

@@ -104,8 +104,9 @@ def main(argv: list[str] | None = None) -> int:
 
         title = (f"{arm.name}, {cspec.resolution:g} m × {cspec.describe()}: "
                  f"{cmp.truly_reachable:,} truly reachable cells")  # fmt: skip
-        paths = save(plot_cells_found(cmp.curves, cmp.truly_reachable, title=title),
-                     out / "plots", "capmap_sampled")  # fmt: skip
+        marks = ("FK-sampled: cells marked whose centre pose is unreachable", cmp.fk_false_curve)
+        fig = plot_cells_found(cmp.curves, cmp.truly_reachable, title=title, false_marks=marks)
+        paths = save(fig, out / "plots", "capmap_sampled")
         print("plot:", paths[0])
     (out / "validation.json").write_text(json.dumps(report, indent=2) + "\n")
     print("wrote", out / "validation.json")

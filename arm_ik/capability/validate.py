@@ -208,7 +208,9 @@ class SampledComparison:
         budget: time given to each sampled map [s].
         curves: method → (seconds, truly reachable cells found) along its run.
         fk_samples: configurations drawn by the FK-sampled map.
-        fk_false: cells the FK-sampled map marks that are not reachable at their centre pose.
+        fk_false: cells the FK-sampled map marks that are not reachable at their centre pose
+            (a sample elsewhere in the voxel or orientation bin reached them).
+        fk_false_curve: (seconds, such cells) along its run.
         dls_cells: cells the DLS map tried.
         dls_false: DLS successes on cells the exact map marks unreachable (should be 0).
         dls_stride: the DLS map's coarse grid takes every ``dls_stride``-th voxel per axis.
@@ -220,6 +222,7 @@ class SampledComparison:
     curves: dict[str, tuple[list[float], list[int]]]
     fk_samples: int
     fk_false: int
+    fk_false_curve: tuple[list[float], list[int]]
     dls_cells: int
     dls_false: int
     dls_stride: int
@@ -235,8 +238,8 @@ EXACT, FK_SAMPLED, DLS_MAP = "exact (this map)", "FK-sampled (RM4D style)", "DLS
 
 
 def compare_sampled_maps(arm: Arm, spec: MapSpec, *, budget: float | None = None, seed: int = 0,
-                         dls_stride: int = 2, fk_batch: int = 20000,
-                         dls_batch: int = 32) -> SampledComparison:  # fmt: skip
+                         dls_stride: int = 2, fk_batch: int = 5000,
+                         dls_batch: int = 16) -> SampledComparison:  # fmt: skip
     """Build the exact map of ``spec`` in memory, then two sampled maps in the same time.
 
     Args:
@@ -267,22 +270,23 @@ def compare_sampled_maps(arm: Arm, spec: MapSpec, *, budget: float | None = None
         exact_f.append(total)
     limit = exact_t[-1] if budget is None else float(budget)
     curves: dict[str, tuple[list[float], list[int]]] = {EXACT: (exact_t, exact_f)}
-    fk_t, fk_f, samples, false = _fk_sampled(arm, plan, truth, limit, seed, fk_batch)
+    fk_t, fk_f, fk_wrong, samples = _fk_sampled(arm, plan, truth, limit, seed, fk_batch)
     curves[FK_SAMPLED] = (fk_t, fk_f)
     dls_t, dls_f, tried, dls_false = _dls_map(arm, plan, truth, in_reach, limit, seed,
                                               dls_stride, dls_batch)  # fmt: skip
     curves[DLS_MAP] = (dls_t, dls_f)
     return SampledComparison(truly_reachable=total, exact_seconds=exact_t[-1], budget=limit,
-                             curves=curves, fk_samples=samples, fk_false=false, dls_cells=tried,
+                             curves=curves, fk_samples=samples, fk_false=fk_wrong[-1],
+                             fk_false_curve=(fk_t, fk_wrong), dls_cells=tried,
                              dls_false=dls_false, dls_stride=dls_stride)  # fmt: skip
 
 
 def _fk_sampled(arm: Arm, plan: Any, truth: NDArray[np.bool_], limit: float, seed: int,
-                batch: int) -> tuple[list[float], list[int], int, int]:  # fmt: skip
+                batch: int) -> tuple[list[float], list[int], list[int], int]:  # fmt: skip
     grid, quats, m = plan.grid, plan.orientations.quaternions, len(plan.orientations)
     hit = np.zeros(truth.size, dtype=bool)
     rng = np.random.default_rng(seed)
-    times, found, count, samples = [0.0], [0], 0, 0
+    times, found, wrong, count, samples = [0.0], [0], [0], 0, 0
     start = time.perf_counter()
     while time.perf_counter() - start < limit:
         poses = arm.fk(arm.random_q(batch, rng))
@@ -297,7 +301,8 @@ def _fk_sampled(arm: Arm, plan: Any, truth: NDArray[np.bool_], limit: float, see
         samples += batch
         times.append(time.perf_counter() - start)
         found.append(count)
-    return times, found, samples, int(np.count_nonzero(hit & ~truth))
+        wrong.append(wrong[-1] + int(new.size) - int(np.count_nonzero(truth[new])))
+    return times, found, wrong, samples
 
 
 def _dls_map(arm: Arm, plan: Any, truth: NDArray[np.bool_], in_reach: NDArray[np.bool_],

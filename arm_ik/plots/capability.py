@@ -227,13 +227,17 @@ def plot_orientation_sphere(ds: xr.Dataset, voxel: Sequence[int] | None = None) 
 
 
 def plot_cells_found(curves: Mapping[str, tuple[Sequence[float], Sequence[float]]],
-                     total: int, *, title: str = "") -> Figure:  # fmt: skip
+                     total: int, *, title: str = "",
+                     false_marks: tuple[str, tuple[Sequence[float], Sequence[float]]] | None = None,
+                     ) -> Figure:  # fmt: skip
     """Truly reachable cells found against compute time, one curve per method.
 
     Args:
         curves: method → (seconds, cells found) along its run.
         total: truly reachable cells of the map (the exact map finds all of them).
         title: the figure's title.
+        false_marks: ``(label, (seconds, cells))`` of cells a method marks reachable that are
+            not (drawn dotted, in the same unit: % of the truly reachable cells).
     """
     fig = Figure(figsize=(7.6, 4.6), layout="constrained")
     ax = fig.subplots()
@@ -247,9 +251,15 @@ def plot_cells_found(curves: Mapping[str, tuple[Sequence[float], Sequence[float]
         last = 100.0 * found_arr[-1] / total if found_arr.size and total else 0.0
         ax.plot(np.asarray(sec), 100.0 * found_arr / max(total, 1),
                 label=f"{name} ({last:.1f} %)", **style)  # fmt: skip
+    if false_marks is not None:
+        label, (sec, wrong) = false_marks
+        wrong_arr = np.asarray(wrong, dtype=np.float64)
+        last = 100.0 * wrong_arr[-1] / total if wrong_arr.size and total else 0.0
+        ax.plot(np.asarray(sec), 100.0 * wrong_arr / max(total, 1), color="C1", lw=1.0, ls=":",
+                label=f"{label} ({last:.1f} %)")  # fmt: skip
     ax.set_xlabel("compute time [s] (one core)")
     ax.set_ylabel("truly reachable cells found [%]")
-    ax.set_ylim(-2, 102)
+    ax.set_ylim(bottom=-2)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="center right")
     ax.set_title(title or f"{total:,} truly reachable cells", fontsize=10)

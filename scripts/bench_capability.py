@@ -1,0 +1,112 @@
+"""Speed of the exact capability map, measured side by side with its unit in one run.
+
+Builds the map from scratch (``--overwrite``) with ``arm_ik.capability.build_map`` and prints,
+in one run:
+
+* the unit: one ``pin.framesForwardKinematics`` call from Python on the arm's model (as
+  ``scripts/bench.py`` times it, best of ``--repeat``);
+* the map: wall time, cells, cells/s; the cost per cell in compute time on one core (the sum of
+  the chunks' compute times, I/O excluded) and in wall time × workers (everything), each also
+  as a number of FK calls — goal ≤ 3;
+* the goal for the human-left map at 2.5 cm × 200 orientations: ≤ 60 s on the 2-core machine;
+* Kempfle's published ``capability_map`` times for the PR2 (2.5 cm: 184,281 voxels × 200
+  orientations in 3 h 07 min; 5 cm: 24 min 54 s) beside ours (other arm, other machine: the
+  ratio is indicative only).
+
+Usage::
+
+    .venv/bin/python scripts/bench_capability.py                     # 2.5 cm × 200, 2 threads
+    .venv/bin/python scripts/bench_capability.py --resolution 0.05 --workers 1
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from arm_ik import load_arm
+from arm_ik.capability import MapSpec, build_map
+
+FK_CALLS = 20_000
+GOAL_SECONDS = 60.0
+GOAL_FK_CALLS = 3.0
+KEMPFLE = {  # PR2, Kempfle's capability_map reimplementation, 200 orientations per voxel
+    0.025: {"voxels": 184_281, "seconds": 3 * 3600 + 7 * 60, "text": "3 h 07 min"},
+    0.05: {"voxels": None, "seconds": 24 * 60 + 54, "text": "24 min 54 s"},
+}
+
+
+def fk_call_time(model: pin.Model, data: pin.Data, qs: np.ndarray, repeat: int) -> float:
+    """Best time [s] of one ``pin.framesForwardKinematics`` call from Python."""
+    best = float("inf")
+    for _ in range(repeat):
+        start = time.perf_counter()
+        for _ in range(FK_CALLS // len(qs)):
+            for q in qs:
+                pin.framesForwardKinematics(model, data, q)
+        best = min(best, time.perf_counter() - start)
+    return best / (FK_CALLS // len(qs) * len(qs))
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--model", default="human-left")
+    p.add_argument("--resolution", type=float, default=0.025)
+    p.add_argument("--orientations", type=int, default=200)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--repeat", type=int, default=5, help="runs of the FK unit (best kept)")
+    p.add_argument("--out", default=None, help="keep the map here (default: a temporary dir)")
+    args = p.parse_args(argv)
+    arm = load_arm(args.model)
+    spec = MapSpec(model=args.model, resolution=args.resolution, orientations=args.orientations)
+    qs = arm.random_q(1000, np.random.default_rng(0))
+    fk_before = fk_call_time(arm.model, arm.data, qs, args.repeat)
+    out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="bench_capmap_"))
+    try:
+        start = time.perf_counter()
+        s = build_map(arm, spec, out, workers=args.workers, overwrite=True, progress=False)
+        wall = time.perf_counter() - start
+    finally:
+        if args.out is None:
+            shutil.rmtree(out, ignore_errors=True)
+    fk_after = fk_call_time(arm.model, arm.data, qs, args.repeat)
+    fk = min(fk_before, fk_after)
+    per_core = s.compute_seconds / s.cells
+    per_wall = wall * args.workers / s.cells
+    print(f"{s.line()}")
+    print(f"unit: one pin.framesForwardKinematics call from Python on {arm.name}: "
+          f"{fk * 1e6:.3f} µs (best of {args.repeat}, before and after the map)")  # fmt: skip
+    print(f"map: {wall:.1f} s wall on {args.workers} thread(s), {s.cells:,} cells "
+          f"({s.cells_solved:,} solved), {s.cells / wall:,.0f} cells/s")  # fmt: skip
+    print(f"cost per cell, compute on one core: {per_core * 1e6:.3f} µs = "
+          f"{per_core / fk:.2f} FK calls (goal <= {GOAL_FK_CALLS:g}: "
+          f"{'met' if per_core / fk <= GOAL_FK_CALLS else 'NOT met'}); per solved cell "
+          f"{s.compute_seconds / max(s.cells_solved, 1) * 1e6:.3f} µs = "
+          f"{s.compute_seconds / max(s.cells_solved, 1) / fk:.2f} FK calls")  # fmt: skip
+    print(f"cost per cell, wall × threads (I/O included): {per_wall * 1e6:.3f} µs = "
+          f"{per_wall / fk:.2f} FK calls")  # fmt: skip
+    if args.model == "human-left" and args.resolution == 0.025 and args.orientations == 200:
+        verdict = "met" if wall <= GOAL_SECONDS else "NOT met"
+        print(f"goal: human-left 2.5 cm × 200 in <= {GOAL_SECONDS:g} s on this machine: "
+              f"{wall:.1f} s, {verdict}")  # fmt: skip
+    ref = KEMPFLE.get(args.resolution)
+    if ref is not None and args.orientations == 200:
+        line = (f"Kempfle's capability_map, PR2 at {args.resolution:g} m × 200 orientations: "
+                f"{ref['text']} ({ref['seconds']:,} s")  # fmt: skip
+        if ref["voxels"]:
+            cells = int(ref["voxels"]) * 200
+            line += f", {ref['voxels']:,} voxels, {cells / ref['seconds']:,.0f} cells/s"
+        line += f"); this map: {wall:.1f} s, {ref['seconds'] / wall:,.0f}× less time"
+        print(line + " (other arm and machine: indicative)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
