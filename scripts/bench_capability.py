@@ -92,6 +92,11 @@ def main(argv: list[str] | None = None) -> int:
           f"{s.compute_seconds / max(s.cells_solved, 1) / fk:.2f} FK calls")  # fmt: skip
     print(f"cost per cell, wall × threads (I/O included): {per_wall * 1e6:.3f} µs = "
           f"{per_wall / fk:.2f} FK calls")  # fmt: skip
+    io = max(wall * args.workers - s.compute_seconds, 0.0)
+    print(f"where the compute goes: exact solver {s.solver_seconds:.1f} s "
+          f"({100 * s.solver_seconds / s.compute_seconds:.1f} %), the rest of the chunks "
+          f"{s.compute_seconds - s.solver_seconds:.1f} s, writing and records "
+          f"{io:.1f} s (thread-seconds)")  # fmt: skip
     if args.model == "human-left" and args.resolution == 0.025 and args.orientations == 200:
         verdict = "met" if wall <= GOAL_SECONDS else "NOT met"
         print(f"goal: human-left 2.5 cm × 200 in <= {GOAL_SECONDS:g} s on this machine: "

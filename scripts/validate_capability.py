@@ -30,6 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--orientations", type=int, default=200)
     p.add_argument("--out", default="results/capmap")
     p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--overwrite", action="store_true", help="replace a map with other settings")
     p.add_argument("--sound", type=int, default=1000, help="reachable cells to solve")
     p.add_argument("--complete", type=int, default=2000, help="unreachable cells for DLS")
     p.add_argument("--dls-budget", type=float, default=v.COMPLETENESS_BUDGET)
@@ -43,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     arm = load_arm(args.model)
     out = Path(args.out)
     spec = MapSpec(model=args.model, resolution=args.resolution, orientations=args.orientations)
-    summary = build_map(arm, spec, out, workers=args.workers)
+    summary = build_map(arm, spec, out, workers=args.workers, overwrite=args.overwrite)
     print(summary.line(), flush=True)
     ds = load(out)
     report: dict[str, object] = {"map": summary.as_dict()}
@@ -84,6 +85,7 @@ def main(argv: list[str] | None = None) -> int:
                 "mean_distance_deg": float(np.degrees(u.mean_distance)),
                 "bound_deg": float(np.degrees(u.bound)), "ratio": u.ratio,
                 "random_covering_radius_deg": float(np.degrees(u.random_covering_radius)),
+                "smallest_bin": u.smallest_cell, "largest_bin": u.largest_cell,
                 "probes": u.probes,
             }  # fmt: skip
         print("uniformity:", json.dumps(report["uniformity"]), flush=True)

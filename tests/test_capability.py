@@ -175,6 +175,7 @@ def test_super_fibonacci_reuses_the_sweep_set_and_covers_so3() -> None:
     assert u.bound == pytest.approx(covering_bound(200))
     assert math.radians(26) < u.bound < u.covering_radius < 1.6 * u.bound
     assert u.covering_radius < 0.8 * u.random_covering_radius
+    assert 0.6 < u.smallest_cell < 1.0 < u.largest_cell < 1.5, "near-equal orientation bins"
 
 
 def test_zacharias_sets_point_the_approach_axis_at_each_direction() -> None:

@@ -129,6 +129,7 @@ class ChunkResult:
         arrays: variable name → array over the block (see :data:`VARIABLES`).
         counts: the :data:`COUNTS` of the chunk.
         seconds: time spent computing it [s].
+        solver_seconds: the part of it spent in the exact solver [s].
     """
 
     index: int
@@ -136,6 +137,7 @@ class ChunkResult:
     arrays: dict[str, NDArray[np.generic]]
     counts: dict[str, int]
     seconds: float
+    solver_seconds: float = 0.0
 
 
 def chunk_edge(n_orientations: int) -> int:
@@ -191,7 +193,7 @@ def compute_chunk(arm: Arm, plan: MapPlan, index: int) -> ChunkResult:
     flat_measure = np.zeros(flat_reach.size, dtype=np.float32)
     flat_branches = np.zeros(flat_reach.size, dtype=np.uint8)
     voxels = np.flatnonzero(in_reach)
-    solved = 0
+    solved, solver_seconds = 0, 0.0
     if voxels.size:
         p = centres.reshape(-1, 3)[voxels]
         rc = oset.rotations @ plan.wrist_offset  # W − p for each orientation, (M, 3)
@@ -206,7 +208,9 @@ def compute_chunk(arm: Arm, plan: MapPlan, index: int) -> ChunkResult:
             poses[:, :3, :3] = oset.rotations[oi[sl]]
             poses[:, :3, 3] = p[vi[sl]]
             poses[:, 3, 3] = 1.0
+            tic = time.perf_counter()
             part = swivel_partition(arm.in_root(), poses)  # the map is in the root frame
+            solver_seconds += time.perf_counter() - tic
             flat_reach[cells[sl]] = part.feasible
             flat_measure[cells[sl]] = part.measure
             flat_branches[cells[sl]] = part.n_branches
@@ -234,4 +238,5 @@ def compute_chunk(arm: Arm, plan: MapPlan, index: int) -> ChunkResult:
         "voxels_reachable": int(np.count_nonzero(reachable.any(axis=-1))),
     }  # fmt: skip
     return ChunkResult(index=int(index), block=block, arrays=arrays, counts=counts,
-                       seconds=time.perf_counter() - start)  # fmt: skip
+                       seconds=time.perf_counter() - start,
+                       solver_seconds=solver_seconds)  # fmt: skip

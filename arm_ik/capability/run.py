@@ -47,6 +47,7 @@ class MapSummary:
         cells_computed: cells of the chunks computed by this run.
         seconds: wall time of this run [s].
         compute_seconds: time spent in :func:`compute_chunk` over every chunk (all runs) [s].
+        solver_seconds: the part of it spent in the exact solver [s].
         workers: threads used by this run.
         path: the Zarr store.
     """
@@ -65,6 +66,7 @@ class MapSummary:
     cells_computed: int
     seconds: float
     compute_seconds: float
+    solver_seconds: float
     workers: int
     path: str
 
@@ -177,6 +179,7 @@ def build_map(
             cells_reachable=int(totals["cells_reachable"]), chunks=plan.n_chunks,
             chunks_computed=len(todo), cells_computed=cells_computed,
             seconds=time.perf_counter() - start, compute_seconds=float(totals["seconds"]),
+            solver_seconds=float(totals["solver_seconds"]),
             workers=workers, path=str(store.path),
         )  # fmt: skip
         store.finish(summary.as_dict(), summary.markdown())

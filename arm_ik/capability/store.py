@@ -66,10 +66,12 @@ CHUNKS_DIR = "capmap_chunks"
 SUMMARY_NAME = "capmap_summary"
 FORMAT = 1
 """Version of the layout; part of the fingerprint, so a change of layout never resumes."""
-CELL_WORKING_BYTES = 96
-"""Peak working memory per cell of a chunk being computed [bytes] (measured: see docs)."""
-BATCH_WORKING_BYTES = 2048
-"""Peak working memory per pose of one :func:`swivel_partition` batch [bytes]."""
+CELL_WORKING_BYTES = 64
+"""Working memory per cell of a chunk in flight [bytes] (its arrays and reach tests)."""
+BATCH_WORKING_BYTES = 1536
+"""Peak working memory per pose of one :func:`swivel_partition` batch [bytes]; measured with
+tracemalloc: 42 MB for a chunk of 102,400 human-left cells (88,600 solved, batches of 32,768),
+i.e. about 1,270 bytes per batch pose."""
 
 
 # --------------------------------------------------------------------------- resources
@@ -321,12 +323,12 @@ class MapStore:
             raise CapabilityMapError(f"cannot write {self.path}: {err.strerror or err}") from None
         rec = {"index": result.index, "fingerprint": self.chunk_fingerprint(result.index),
                "digest": _digest(result.arrays), "counts": result.counts,
-               "seconds": result.seconds}  # fmt: skip
+               "seconds": result.seconds, "solver_seconds": result.solver_seconds}  # fmt: skip
         integrity.atomic_write_text(self._record_path(result.index), json.dumps(rec) + "\n")
 
     def totals(self) -> dict[str, float]:
         """Sums of every record's counts and seconds (only valid records)."""
-        sums: dict[str, float] = dict.fromkeys((*COUNTS, "seconds", "chunks"), 0)
+        sums: dict[str, float] = dict.fromkeys((*COUNTS, "seconds", "solver_seconds", "chunks"), 0)
         for i in range(self.plan.n_chunks):
             rec = self.record(i)
             if rec is None:
@@ -334,6 +336,7 @@ class MapStore:
             for k in COUNTS:
                 sums[k] += int(rec["counts"][k])
             sums["seconds"] += float(rec["seconds"])
+            sums["solver_seconds"] += float(rec.get("solver_seconds", 0.0))
             sums["chunks"] += 1
         return sums
 

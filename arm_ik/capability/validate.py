@@ -351,6 +351,9 @@ class UniformityReport:
         bound: smallest covering radius any ``n`` rotations can have [rad]
             (:func:`~arm_ik.capability.orientations.covering_bound`).
         random_covering_radius: the same measure for ``n`` Haar-random rotations [rad].
+        smallest_cell: volume of the smallest Voronoi cell (orientation bin) of the set, as a
+            multiple of ``1 / n`` of SO(3) (1 for equal bins), estimated from the probes.
+        largest_cell: the same for the largest bin.
         probes: number of probes.
     """
 
@@ -359,6 +362,8 @@ class UniformityReport:
     mean_distance: float
     bound: float
     random_covering_radius: float
+    smallest_cell: float
+    largest_cell: float
     probes: int
 
     @property
@@ -373,8 +378,11 @@ def orientation_uniformity(oset: OrientationSet, *, probes: int = 200_000,
     rng = np.random.default_rng(seed)
     probe = uniform_quaternions(probes, rng)
     dist = covering_radius(oset.quaternions, probe)
+    counts = np.bincount(nearest_orientation(oset.quaternions, probe), minlength=len(oset))
+    share = counts * len(oset) / probes
     random_set = uniform_quaternions(len(oset), rng)
     return UniformityReport(n=len(oset), covering_radius=float(dist.max()),
                             mean_distance=float(dist.mean()), bound=covering_bound(len(oset)),
                             random_covering_radius=float(covering_radius(random_set, probe).max()),
+                            smallest_cell=float(share.min()), largest_cell=float(share.max()),
                             probes=probes)  # fmt: skip

@@ -171,7 +171,10 @@ def best_voxel(ds: xr.Dataset) -> tuple[int, int, int]:
 
 
 def plot_orientation_sphere(ds: xr.Dataset, voxel: Sequence[int] | None = None) -> Figure:
-    """Which approach directions are reachable at one voxel: a sphere and an azimuth map.
+    """Which approach directions are reachable at one voxel: a sphere and an equal-area map.
+
+    The map's vertical axis is ``sin(elevation)`` (Lambert's cylindrical projection), so evenly
+    spread directions look evenly spread; its ticks are labelled in degrees.
 
     For an SO(3) set each orientation is a point at its approach direction (green reachable,
     grey not); for a Zacharias set each direction is coloured by the fraction of its rolls
@@ -196,7 +199,7 @@ def plot_orientation_sphere(ds: xr.Dataset, voxel: Sequence[int] | None = None) 
                        lw=0.4)  # fmt: skip
     ok = colour > 0
     azimuth = np.degrees(np.arctan2(points[:, 1], points[:, 0]))
-    elevation = np.degrees(np.arcsin(np.clip(points[:, 2], -1, 1)))
+    elevation = np.clip(points[:, 2], -1, 1)  # sin(elevation): equal-area
     styles: dict[str, Any] = (
         {"c": colour[ok], "cmap": "viridis", "vmin": 0.0, "vmax": 1.0,
          "label": "reachable (colour: fraction of rolls)"} if zach
@@ -212,12 +215,13 @@ def plot_orientation_sphere(ds: xr.Dataset, voxel: Sequence[int] | None = None) 
     for setter, axis in zip((ax3.set_xlabel, ax3.set_ylabel, ax3.set_zlabel), "xyz", strict=True):
         setter(f"approach {axis} (root frame)")
     ax2.set_xlabel("azimuth of the approach direction, atan2(y, x) [deg]")
-    ax2.set_ylabel("elevation of the approach direction [deg]")
-    ax2.set(xlim=(-180, 180), ylim=(-90, 90))
+    ax2.set_ylabel("elevation of the approach direction [deg] (equal-area axis)")
+    ax2.set(xlim=(-180, 180), ylim=(-1.0, 1.0))
     ax2.set_xticks(np.arange(-180, 181, 60))
-    ax2.set_yticks(np.arange(-90, 91, 30))
+    ticks = np.arange(-90, 91, 30)
+    ax2.set_yticks(np.sin(np.radians(ticks)), [f"{t}" for t in ticks])
     ax2.grid(alpha=0.3)
-    ax2.legend(fontsize=8, loc="lower left")
+    ax2.legend(fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=2, frameon=False)
     centre = [float(ds[d].values[i]) for d, i in zip("xyz", (ix, iy, iz), strict=True)]
     index = float(ds["reachability_index"].values[ix, iy, iz])
     fig.suptitle(f"Approach directions at voxel ({ix}, {iy}, {iz}), centre "
