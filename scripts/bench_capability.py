@@ -5,9 +5,9 @@ in one run:
 
 * the unit: one ``pin.framesForwardKinematics`` call from Python on the arm's model (as
   ``scripts/bench.py`` times it, best of ``--repeat``);
-* the map: wall time, cells, cells/s; the cost per cell in compute time on one core (the sum of
-  the chunks' compute times, I/O excluded) and in wall time × workers (everything), each also
-  as a number of FK calls — goal ≤ 3;
+* the map: wall time, cells, cells/s; the cost per cell in wall time × threads (everything
+  included: the goal, ≤ 3 FK calls) and inside the chunks (thread-seconds), and where the time
+  goes (the exact solver, the rest of the chunks, setup and writes);
 * the goal for the human-left map at 2.5 cm × 200 orientations: ≤ 60 s on the 2-core machine;
 * Kempfle's published ``capability_map`` times for the PR2 (2.5 cm: 184,281 voxels × 200
   orientations in 3 h 07 min; 5 cm: 24 min 54 s) beside ours (other arm, other machine: the
@@ -78,25 +78,25 @@ def main(argv: list[str] | None = None) -> int:
             shutil.rmtree(out, ignore_errors=True)
     fk_after = fk_call_time(arm.model, arm.data, qs, args.repeat)
     fk = min(fk_before, fk_after)
-    per_core = s.compute_seconds / s.cells
-    per_wall = wall * args.workers / s.cells
+    per_core = wall * args.workers / s.cells  # core-seconds per cell, everything included
+    per_thread = s.compute_seconds / s.cells  # thread-seconds in the chunks (I/O excluded)
+    solved = s.compute_seconds / max(s.cells_solved, 1)
     print(f"{s.line()}")
     print(f"unit: one pin.framesForwardKinematics call from Python on {arm.name}: "
           f"{fk * 1e6:.3f} µs (best of {args.repeat}, before and after the map)")  # fmt: skip
     print(f"map: {wall:.1f} s wall on {args.workers} thread(s), {s.cells:,} cells "
           f"({s.cells_solved:,} solved), {s.cells / wall:,.0f} cells/s")  # fmt: skip
-    print(f"cost per cell, compute on one core: {per_core * 1e6:.3f} µs = "
+    print(f"cost per cell, wall × threads (everything): {per_core * 1e6:.3f} µs = "
           f"{per_core / fk:.2f} FK calls (goal <= {GOAL_FK_CALLS:g}: "
-          f"{'met' if per_core / fk <= GOAL_FK_CALLS else 'NOT met'}); per solved cell "
-          f"{s.compute_seconds / max(s.cells_solved, 1) * 1e6:.3f} µs = "
-          f"{s.compute_seconds / max(s.cells_solved, 1) / fk:.2f} FK calls")  # fmt: skip
-    print(f"cost per cell, wall × threads (I/O included): {per_wall * 1e6:.3f} µs = "
-          f"{per_wall / fk:.2f} FK calls")  # fmt: skip
+          f"{'met' if per_core / fk <= GOAL_FK_CALLS else 'NOT met'})")  # fmt: skip
+    print(f"cost per cell inside the chunks (thread-seconds): {per_thread * 1e6:.3f} µs = "
+          f"{per_thread / fk:.2f} FK calls; per solved cell {solved * 1e6:.3f} µs = "
+          f"{solved / fk:.2f} FK calls")  # fmt: skip
     io = max(wall * args.workers - s.compute_seconds, 0.0)
-    print(f"where the compute goes: exact solver {s.solver_seconds:.1f} s "
-          f"({100 * s.solver_seconds / s.compute_seconds:.1f} %), the rest of the chunks "
-          f"{s.compute_seconds - s.solver_seconds:.1f} s, writing and records "
-          f"{io:.1f} s (thread-seconds)")  # fmt: skip
+    print(f"where the time goes: exact solver {s.solver_seconds:.1f} s "
+          f"({100 * s.solver_seconds / s.compute_seconds:.1f} % of the chunks), the rest of the "
+          f"chunks {s.compute_seconds - s.solver_seconds:.1f} s, outside the chunks (setup, "
+          f"writes, records) {io:.1f} s (thread-seconds)")  # fmt: skip
     if args.model == "human-left" and args.resolution == 0.025 and args.orientations == 200:
         verdict = "met" if wall <= GOAL_SECONDS else "NOT met"
         print(f"goal: human-left 2.5 cm × 200 in <= {GOAL_SECONDS:g} s on this machine: "

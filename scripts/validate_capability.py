@@ -100,8 +100,10 @@ def main(argv: list[str] | None = None) -> int:
             "found": {k: cmp.found(k) for k in cmp.curves}, "fk_samples": cmp.fk_samples,
             "fk_false_cells": cmp.fk_false, "dls_cells": cmp.dls_cells,
             "dls_false_successes": cmp.dls_false, "dls_stride": cmp.dls_stride,
+            "curves": cmp.curves, "fk_false_curve": cmp.fk_false_curve,
         }  # fmt: skip
-        print("sampled maps:", json.dumps(report["sampled"]), flush=True)
+        brief = {k: x for k, x in report["sampled"].items() if "curve" not in k}
+        print("sampled maps:", json.dumps(brief), flush=True)
         from arm_ik.plots import plot_cells_found, save
 
         title = (f"{arm.name}, {cspec.resolution:g} m × {cspec.describe()}: "

@@ -430,6 +430,7 @@ def test_sampled_maps_at_equal_time() -> None:
     fig = plot_cells_found(cmp.curves, cmp.truly_reachable)
     ax = fig.axes[0]
     assert ax.get_xlabel().startswith("compute time [s]") and len(ax.get_lines()) == 3
+    assert ax.get_ylabel() == "cells [% of the truly reachable cells]"
 
 
 def test_plots_of_both_kinds_of_set(maps: dict[str, Path]) -> None:

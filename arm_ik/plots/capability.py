@@ -262,10 +262,10 @@ def plot_cells_found(curves: Mapping[str, tuple[Sequence[float], Sequence[float]
         ax.plot(np.asarray(sec), 100.0 * wrong_arr / max(total, 1), color="C1", lw=1.0, ls=":",
                 label=f"{label} ({last:.1f} %)")  # fmt: skip
     ax.set_xlabel("compute time [s] (one core)")
-    ax.set_ylabel("truly reachable cells found [%]")
+    ax.set_ylabel("cells [% of the truly reachable cells]")
     ax.set_ylim(bottom=-2)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="center right")
+    ax.legend(fontsize=8, loc="lower right", bbox_to_anchor=(1.0, 0.04))
     ax.set_title(title or f"{total:,} truly reachable cells", fontsize=10)
     return fig
 
