@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from arm_ik.capability.compute import compute_chunk, plan_map
+from arm_ik.capability.compute import MapPlan, compute_chunk, plan_map
 from arm_ik.capability.orientations import (
     OrientationSet,
     covering_bound,
@@ -281,7 +281,7 @@ def compare_sampled_maps(arm: Arm, spec: MapSpec, *, budget: float | None = None
                              dls_false=dls_false, dls_stride=dls_stride)  # fmt: skip
 
 
-def _fk_sampled(arm: Arm, plan: Any, truth: NDArray[np.bool_], limit: float, seed: int,
+def _fk_sampled(arm: Arm, plan: MapPlan, truth: NDArray[np.bool_], limit: float, seed: int,
                 batch: int) -> tuple[list[float], list[int], list[int], int]:  # fmt: skip
     grid, quats, m = plan.grid, plan.orientations.quaternions, len(plan.orientations)
     hit = np.zeros(truth.size, dtype=bool)
@@ -305,7 +305,7 @@ def _fk_sampled(arm: Arm, plan: Any, truth: NDArray[np.bool_], limit: float, see
     return times, found, wrong, samples
 
 
-def _dls_map(arm: Arm, plan: Any, truth: NDArray[np.bool_], in_reach: NDArray[np.bool_],
+def _dls_map(arm: Arm, plan: MapPlan, truth: NDArray[np.bool_], in_reach: NDArray[np.bool_],
              limit: float, seed: int, stride: int,
              batch: int) -> tuple[list[float], list[int], int, int]:  # fmt: skip
     grid, oset = plan.grid, plan.orientations

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from arm_ik.capability.spec import DEFAULT_ORIENTATIONS, DEFAULT_RESOLUTION, MapSpec
 from arm_ik.exceptions import ArmIKError, InvalidInputError
 from arm_ik.model import BUILTIN_MODELS, load_arm
 
@@ -20,8 +21,6 @@ DEFAULT_OUT = "results/capmap"
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The command's arguments."""
-    from arm_ik.capability.spec import DEFAULT_ORIENTATIONS, DEFAULT_RESOLUTION
-
     p.add_argument("--model", default="human-left",
                    help=f"{' | '.join(BUILTIN_MODELS)} | PATH (.toml or .urdf) "
                         "(default: human-left)")  # fmt: skip
@@ -56,7 +55,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "131,072 cells per chunk)")  # fmt: skip
     p.add_argument("--out", default=DEFAULT_OUT, help=f"output directory (default: {DEFAULT_OUT})")
     p.add_argument("--overwrite", action="store_true",
-                   help="replace a map with other settings found in OUT")  # fmt: skip
+                   help="replace the map in OUT (even with other settings)")  # fmt: skip
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     bar = p.add_mutually_exclusive_group()
     bar.add_argument("--progress", action="store_true", default=None,
@@ -65,11 +64,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                      help="no progress bar")  # fmt: skip
 
 
-def spec_from_args(args: argparse.Namespace) -> object:
+def spec_from_args(args: argparse.Namespace) -> MapSpec:
     """The :class:`~arm_ik.capability.MapSpec` the arguments describe."""
-    from arm_ik.capability import MapSpec
-    from arm_ik.capability.spec import DEFAULT_ORIENTATIONS
-
     zacharias = args.directions is not None or args.rolls is not None
     if zacharias and args.orientations is not None:
         raise InvalidInputError("--orientations", "either --orientations N or --directions K "
@@ -86,10 +82,9 @@ def spec_from_args(args: argparse.Namespace) -> object:
 
 def run(args: argparse.Namespace) -> int:
     """Build (or resume) the map, print its one-line summary and draw its plots."""
-    from arm_ik.capability import MapSpec, build_map
+    from arm_ik.capability import build_map
 
     spec = spec_from_args(args)
-    assert isinstance(spec, MapSpec)
     arm = load_arm(args.model)
     out = Path(args.out)
     try:
