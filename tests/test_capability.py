@@ -381,8 +381,10 @@ def test_cli_end_to_end_resume_and_bad_input(
     for stem in ("capmap_slices", "capmap_3d", "capmap_histogram", "capmap_sphere"):
         for ext in ("png", "svg"):
             assert (out / "plots" / f"{stem}.{ext}").stat().st_size > 5000, f"{stem}.{ext}"
-    assert main([*args, "--no-plots"]) == 0
+    assert main([*args, "--sphere-at", "0.2", "0", "0"]) == 0
     assert "8 of 8 chunks resumed" in capsys.readouterr().out
+    assert main([*args, "--sphere-at", "5", "0", "0"]) == 2
+    _one_line_error(capsys, "--sphere-at", "within the grid")
     bad = {
         "--resolution 0": ("resolution", "> 0"),
         "--orientations 0": ("orientations", ">= 1"),

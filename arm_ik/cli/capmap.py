@@ -57,6 +57,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--overwrite", action="store_true",
                    help="replace the map in OUT (even with other settings)")  # fmt: skip
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--sphere-at", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
+                   help="root-frame point [m] whose voxel's orientation sphere is drawn "
+                        "(default: the voxel of largest reachability index)")  # fmt: skip
     bar = p.add_mutually_exclusive_group()
     bar.add_argument("--progress", action="store_true", default=None,
                      help="show a progress bar (default: when stderr is a terminal)")  # fmt: skip
@@ -98,8 +101,9 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_plots:
         from arm_ik import plots  # matplotlib is slow to import: only when drawing
 
+        voxel = None if args.sphere_at is None else plots.voxel_at(out, args.sphere_at)
         try:
-            paths = plots.plot_capability(out)
+            paths = plots.plot_capability(out, voxel=voxel)
         except OSError as err:
             raise ArmIKError(f"cannot write plots to {out / 'plots'}: {err.strerror}") from None
         print(f"plots: {', '.join(p.name for p in paths if p.suffix == '.png')} in {out / 'plots'}")

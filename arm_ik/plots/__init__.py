@@ -24,6 +24,7 @@ from arm_ik.plots.capability import (
     plot_cells_found,
     plot_orientation_sphere,
     plot_reachability_histogram,
+    voxel_at,
 )
 from arm_ik.plots.sweep import (
     plot_error_cdfs,
@@ -53,4 +54,5 @@ __all__ = [
     "plot_vs_distance",
     "reachability_fractions",
     "save",
+    "voxel_at",
 ]

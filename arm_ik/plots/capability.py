@@ -161,6 +161,27 @@ def plot_reachability_histogram(ds: xr.Dataset) -> Figure:
     return fig
 
 
+def voxel_at(path: str | Path, point: Sequence[float]) -> tuple[int, int, int]:
+    """Indices of the voxel of the map at ``path`` holding a root-frame ``point`` [m].
+
+    Raises:
+        InvalidInputError: the point is outside the grid.
+    """
+    from arm_ik.capability import load
+    from arm_ik.exceptions import InvalidInputError
+
+    ds = load(path)
+    idx = []
+    for d, v in zip("xyz", point, strict=True):
+        axis = np.asarray(ds[d].values)
+        i = int(np.rint((float(v) - axis[0]) / float(ds.attrs["resolution_m"])))
+        if not 0 <= i < axis.size:
+            raise InvalidInputError("--sphere-at", f"a point within the grid, {d} in "
+                                    f"[{axis[0]:.3f}, {axis[-1]:.3f}] m", f"{d} = {v}")  # fmt: skip
+        idx.append(i)
+    return (idx[0], idx[1], idx[2])
+
+
 def best_voxel(ds: xr.Dataset) -> tuple[int, int, int]:
     """The voxel of largest reachability index (ties: nearest the shoulder, then C order)."""
     index = _voxel(ds, "reachability_index")
