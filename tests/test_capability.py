@@ -306,6 +306,9 @@ def test_other_settings_are_refused_unless_overwrite(maps: dict[str, Path], tmp_
     with pytest.raises(CapabilityMapError, match=r"other settings \(.*spec.resolution"):
         build_map(arm, other, out, progress=False)
     assert load(out).attrs["resolution_m"] == 0.2, "the old map is untouched"
+    (out / "capmap.json").unlink()  # the store alone still tells: refused too
+    with pytest.raises(CapabilityMapError, match="its fingerprint differs"):
+        build_map(arm, other, out, progress=False)
     summary = build_map(arm, other, out, overwrite=True, progress=False)
     assert summary.chunks_computed == summary.chunks and load(out).attrs["resolution_m"] == 0.25
 

@@ -241,7 +241,13 @@ class MapStore:
         self.chunks_dir.mkdir(exist_ok=True)
         for d in (self.out, self.chunks_dir):
             integrity.remove_temporaries(d)  # left by a killed writer (we hold the lock)
-        if not self._store_matches():
+        state = self._store_state()
+        if state == "other" and not overwrite:
+            raise CapabilityMapError(
+                f"{self.path} holds a capability map with other settings (its fingerprint "
+                "differs); use another --out, or --overwrite to replace it"
+            )
+        if state != "match":
             shutil.rmtree(self.path, ignore_errors=True)
             for rec in self.chunks_dir.glob("*.json"):
                 rec.unlink()
@@ -256,14 +262,23 @@ class MapStore:
         for name in (META_NAME, f"{SUMMARY_NAME}.json", f"{SUMMARY_NAME}.md"):
             (self.out / name).unlink(missing_ok=True)
 
-    def _store_matches(self) -> bool:
+    def _store_state(self) -> str:
+        """``"match"``, ``"missing"``, ``"damaged"`` (recreated) or ``"other"`` (another map)."""
         import zarr
 
+        if not self.path.exists():
+            return "missing"
         try:
             group = zarr.open_group(self.path, mode="r")
-            return bool(group.attrs.get("fingerprint") == self.fingerprint)
-        except Exception:  # missing or damaged: recreate it
-            return False
+            found = group.attrs.get("fingerprint")
+            names = set(group.array_keys())
+        except Exception:  # unreadable: recreate it
+            return "damaged"
+        if found is None:
+            return "damaged"
+        if found != self.fingerprint:
+            return "other"
+        return "match" if set(self._names()) <= names else "damaged"
 
     def _create_store(self) -> None:
         template = _template(self.arm, self.plan, self.fingerprint)
