@@ -298,6 +298,19 @@ def test_damaged_or_foreign_chunks_are_recomputed(maps: dict[str, Path], tmp_pat
     assert all(ref[k].tobytes() == got[k].tobytes() for k in ref)
 
 
+def test_a_damaged_store_is_rebuilt(maps: dict[str, Path], tmp_path: Path) -> None:
+    spec = SPECS["paper-so3"]
+    out = tmp_path / "m"
+    shutil.copytree(maps["paper-so3"], out)
+    (out / "capmap.zarr/zarr.json").write_text("{ not json")
+    with pytest.raises(CapabilityMapError, match="no readable capability map"):
+        load(out)
+    summary = build_map(load_arm(spec.model), spec, out, progress=False)
+    assert summary.chunks_computed == summary.chunks == 8
+    ref, got = _arrays(maps["paper-so3"]), _arrays(out)
+    assert all(ref[k].tobytes() == got[k].tobytes() for k in ref)
+
+
 def test_other_settings_are_refused_unless_overwrite(maps: dict[str, Path], tmp_path: Path) -> None:
     out = tmp_path / "m"
     shutil.copytree(maps["human-so3"], out)
