@@ -173,10 +173,14 @@ def plan_map(arm: Arm, spec: MapSpec) -> MapPlan:
     )  # fmt: skip
 
 
-def compute_chunk(arm: Arm, plan: MapPlan, index: int) -> ChunkResult:
+def compute_chunk(
+    arm: Arm, plan: MapPlan, index: int, *, threads: int | None = None
+) -> ChunkResult:
     """Every cell of chunk ``index``: a pure function of ``(arm, plan, index)``.
 
     Every pose is in the arm's root frame, whatever the arm's base (:meth:`Arm.in_root`).
+    ``threads`` is passed to :func:`~arm_ik.analytic.swivel_partition` (``None``: the solver
+    splits a large batch over every core); it changes no value.
 
     Returns:
         The chunk's arrays (shapes ``(bx, by, bz, M)``, ``(bx, by, bz)`` and, for a Zacharias
@@ -209,7 +213,7 @@ def compute_chunk(arm: Arm, plan: MapPlan, index: int) -> ChunkResult:
             poses[:, :3, 3] = p[vi[sl]]
             poses[:, 3, 3] = 1.0
             tic = time.perf_counter()
-            part = swivel_partition(arm.in_root(), poses)  # the map is in the root frame
+            part = swivel_partition(arm.in_root(), poses, threads=threads)  # root frame
             solver_seconds += time.perf_counter() - tic
             flat_reach[cells[sl]] = part.feasible
             flat_measure[cells[sl]] = part.measure

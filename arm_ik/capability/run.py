@@ -3,8 +3,9 @@
 :func:`build_map` is thin on purpose: it checks what the map will cost, opens the output
 (:class:`~arm_ik.capability.store.MapStore`: lock, settings, resume), maps
 :func:`~arm_ik.capability.compute.compute_chunk` over the chunks not already done and verified
-— in this thread, or over ``workers`` threads (the exact solver's compiled kernels release the
-GIL) with at most two chunks per worker in flight, so memory stays bounded — writes each result
+— in this thread (the compiled exact solver then splits each batch over every core), or over
+``workers`` threads, each solver on one thread (the kernels release the GIL), with at most two
+chunks per worker in flight, so memory stays bounded — writes each result
 as it comes, in chunk order, and sums the chunk records into a :class:`MapSummary`. Results do
 not depend on the worker count. Interrupted, it keeps every finished chunk; rerun, it resumes.
 """
@@ -191,8 +192,9 @@ def run_chunks(
 ) -> Iterator[ChunkResult]:
     """:func:`compute_chunk` of each index, yielded in order; ``workers`` threads at most.
 
-    At most ``2 × workers`` chunks are in flight, so memory stays bounded however many chunks
-    there are.
+    With one worker the exact solver splits each batch over every core itself; with more,
+    each worker's solver runs on one thread. At most ``2 × workers`` chunks are in flight, so
+    memory stays bounded however many chunks there are.
     """
     if workers == 1:
         for i in indices:
@@ -203,7 +205,7 @@ def run_chunks(
         it = iter(indices)
         try:
             for i in it:
-                pending.append(pool.submit(compute_chunk, arm, plan, i))
+                pending.append(pool.submit(compute_chunk, arm, plan, i, threads=1))
                 if len(pending) >= 2 * workers:
                     yield pending.popleft().result()
             while pending:
