@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from arm_ik.analytic import srs_geometry, swivel_partition
+from arm_ik.analytic import SwivelPartition, srs_geometry, swivel_partition
 from arm_ik.capability.grid import REACH_MARGIN, VoxelGrid
 from arm_ik.capability.orientations import (
     OrientationSet,
@@ -173,6 +173,26 @@ def plan_map(arm: Arm, spec: MapSpec) -> MapPlan:
     )  # fmt: skip
 
 
+_POPCOUNT = np.array([bin(i).count("1") for i in range(256)], dtype=np.uint8)
+
+
+def _summarise(
+    part: SwivelPartition,
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.uint8]]:
+    """``(feasible, measure, n_branches)`` of a partition, in three passes over its arrays.
+
+    The same values as the partition's properties (tested cell by cell), which each recompute
+    the gap widths: measure = total width of the gaps with a valid branch (padding has none);
+    feasible = measure > 0 or a valid isolated point (widths are ≥ 0, so a positive sum means
+    an open gap of positive width); n_branches = bits set in the OR of every mask.
+    """
+    breaks, gaps, points = part.breaks, part.gaps, part.points
+    measure = np.where(gaps != 0, breaks[:, 1:] - breaks[:, :-1], 0.0).sum(axis=1)
+    feasible = (measure > 0) | (points != 0).any(axis=1)
+    masks = np.bitwise_or.reduce(gaps, axis=1) | np.bitwise_or.reduce(points, axis=1)
+    return np.asarray(feasible), np.asarray(measure), _POPCOUNT[masks]
+
+
 def compute_chunk(
     arm: Arm, plan: MapPlan, index: int, *, threads: int | None = None
 ) -> ChunkResult:
@@ -215,9 +235,10 @@ def compute_chunk(
             tic = time.perf_counter()
             part = swivel_partition(arm.in_root(), poses, threads=threads)  # root frame
             solver_seconds += time.perf_counter() - tic
-            flat_reach[cells[sl]] = part.feasible
-            flat_measure[cells[sl]] = part.measure
-            flat_branches[cells[sl]] = part.n_branches
+            feasible, widths, n_branches = _summarise(part)
+            flat_reach[cells[sl]] = feasible
+            flat_measure[cells[sl]] = widths
+            flat_branches[cells[sl]] = n_branches
     reachable = flat_reach.reshape(*shape, m)
     measure = flat_measure.reshape(*shape, m)
     arrays: dict[str, NDArray[np.generic]] = {
