@@ -22,6 +22,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import sys
 import tempfile
@@ -69,10 +70,11 @@ def main(argv: list[str] | None = None) -> int:
     qs = arm.random_q(1000, np.random.default_rng(0))
     fk_before = fk_call_time(arm.model, arm.data, qs, args.repeat)
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="bench_capmap_"))
+    load_before = os.getloadavg()[0]
     try:
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.process_time()
         s = build_map(arm, spec, out, workers=args.workers, overwrite=True, progress=False)
-        wall = time.perf_counter() - start
+        wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     finally:
         if args.out is None:
             shutil.rmtree(out, ignore_errors=True)
@@ -85,7 +87,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"unit: one pin.framesForwardKinematics call from Python on {arm.name}: "
           f"{fk * 1e6:.3f} µs (best of {args.repeat}, before and after the map)")  # fmt: skip
     print(f"map: {wall:.1f} s wall on {args.workers} thread(s), {s.cells:,} cells "
-          f"({s.cells_solved:,} solved), {s.cells / wall:,.0f} cells/s")  # fmt: skip
+          f"({s.cells_solved:,} solved), {s.cells / wall:,.0f} cells/s; load average "
+          f"{load_before:.2f} before, {os.getloadavg()[0]:.2f} after (2 cores)")  # fmt: skip
+    print(f"cost per cell, CPU time of this process (threads summed, robust to other load): "
+          f"{cpu / s.cells * 1e6:.3f} µs = {cpu / s.cells / fk:.2f} FK calls; {cpu:.1f} CPU-s "
+          f"in {wall:.1f} s wall")  # fmt: skip
     print(f"cost per cell, wall × threads (everything): {per_core * 1e6:.3f} µs = "
           f"{per_core / fk:.2f} FK calls (goal <= {GOAL_FK_CALLS:g}: "
           f"{'met' if per_core / fk <= GOAL_FK_CALLS else 'NOT met'})")  # fmt: skip

@@ -259,7 +259,7 @@ def compare_sampled_maps(arm: Arm, spec: MapSpec, *, budget: float | None = None
     in_reach = np.zeros(grid.shape, dtype=bool)
     exact_t, exact_f, total = [0.0], [0], 0
     for i in range(plan.n_chunks):
-        res = compute_chunk(arm, plan, i)
+        res = compute_chunk(arm, plan, i, threads=1)  # one core, like the samplers
         bx, by, bz = res.block
         flat = np.ravel_multi_index(np.meshgrid(*(np.arange(grid.side)[s] for s in res.block),
                                                 indexing="ij"), grid.shape)  # fmt: skip
