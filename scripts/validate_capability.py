@@ -23,6 +23,13 @@ from arm_ik.capability import MapSpec, build_map, load, plan_map
 from arm_ik.capability import validate as v
 
 
+def _diagnosis(d: v.Diagnosis) -> dict[str, object]:
+    return {"cell": list(d.cell), "q": d.q.tolist(), "position_error_m": d.position_error,
+            "orientation_error_rad": d.orientation_error,
+            "reached_pose_feasible": d.reached_pose_feasible, "limit_violation_rad": d.violation,
+            "violating_joints": list(d.joints), "explained": d.explained}  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--model", default="human-left")
@@ -61,14 +68,10 @@ def main(argv: list[str] | None = None) -> int:
     if "complete" not in skip:
         c = v.check_completeness(arm, ds, args.complete, time_budget=args.dls_budget,
                                  workers=args.workers)  # fmt: skip
-        hits = np.flatnonzero(c.success)
         report["completeness"] = {
-            "cells": len(c.cells), "dls_successes": int(hits.size), "seconds": c.seconds,
-            "options": c.options,
-            "successes": [{"cell": c.cells[i].tolist(), "q": c.q[i].tolist(),
-                           "position_error_m": float(c.position_error[i]),
-                           "orientation_error_rad": float(c.orientation_error[i])}
-                          for i in hits],
+            "cells": len(c.cells), "dls_successes": int(c.success.sum()), "seconds": c.seconds,
+            "options": c.options, "unexplained": len(c.bugs),
+            "successes": [_diagnosis(d) for d in c.diagnoses],
         }  # fmt: skip
         print("completeness:", json.dumps(report["completeness"]), flush=True)
     if "uniform" not in skip:
@@ -94,6 +97,10 @@ def main(argv: list[str] | None = None) -> int:
                         resolution=args.compare_resolution or args.resolution,
                         orientations=args.compare_orientations or args.orientations)  # fmt: skip
         cmp = v.compare_sampled_maps(arm, cspec, budget=args.budget)
+        ds_c = ds
+        if cspec != spec:  # the diagnoses need the compared map's cells
+            build_map(arm, cspec, out.with_name(out.name + "_compare"), workers=args.workers)
+            ds_c = load(out.with_name(out.name + "_compare"))
         report["sampled"] = {
             "spec": cspec.as_dict(), "truly_reachable": cmp.truly_reachable,
             "exact_seconds": cmp.exact_seconds, "budget": cmp.budget,
@@ -102,6 +109,10 @@ def main(argv: list[str] | None = None) -> int:
             "dls_false_successes": cmp.dls_false, "dls_stride": cmp.dls_stride,
             "curves": cmp.curves, "fk_false_curve": cmp.fk_false_curve,
         }  # fmt: skip
+        report["sampled"]["dls_false_diagnoses"] = [  # type: ignore[index]
+            _diagnosis(v.diagnose(arm, ds_c, cell, q, pe, oe))
+            for cell, q, pe, oe in cmp.dls_false_cells
+        ]  # fmt: skip
         brief = {k: x for k, x in report["sampled"].items() if "curve" not in k}
         print("sampled maps:", json.dumps(brief), flush=True)
         from arm_ik.plots import plot_cells_found, save

@@ -44,8 +44,10 @@ from arm_ik.capability.validate import (
     check_completeness,
     check_soundness,
     compare_sampled_maps,
+    diagnose,
     orientation_uniformity,
     sample_cells,
+    smallest_limit_violation,
 )
 from arm_ik.cli import main
 from arm_ik.exceptions import InvalidInputError, OutputError, OutputInUseError
@@ -427,11 +429,22 @@ def test_soundness_and_completeness_on_a_small_map(maps: dict[str, Path]) -> Non
     assert len(sound.cells) == 100 and sound.success.all(), sound.failures
     assert sound.position_error.max() <= 1e-10 and sound.orientation_error.max() <= 1e-10
     complete = check_completeness(arm, ds, 12, seed=3, time_budget=0.002)
-    assert len(complete.cells) == 12 and not complete.success.any()
+    assert len(complete.cells) == 12 and not complete.success.any() and not complete.bugs
     reach = np.asarray(ds["reachable"].values)
     assert reach[tuple(sound.cells.T)].all() and not reach[tuple(complete.cells.T)].any()
     again = sample_cells(ds, 100, kind="reachable", seed=3)
     assert np.array_equal(again, sound.cells) and len(np.unique(again, axis=0)) == 100
+
+
+def test_a_reached_unreachable_cell_is_diagnosed(maps: dict[str, Path]) -> None:
+    arm = load_arm("human-left")
+    ds = load(maps["human-so3"])
+    cell = sample_cells(ds, 1, kind="unreachable", seed=5)[0]
+    q = arm.q_mid  # any configuration within the limits: FK(q) is reachable by construction
+    d = diagnose(arm, ds, cell, q, 1e-6, 1e-6)
+    assert d.reached_pose_feasible and d.violation > 1e-3 and d.joints and d.explained
+    violation, joints = smallest_limit_violation(arm, arm.fk(q))
+    assert violation == 0.0 and joints == ()
 
 
 def test_sampled_maps_at_equal_time() -> None:

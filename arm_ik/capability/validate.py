@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from arm_ik.analytic import all_solutions, swivel_partition
 from arm_ik.capability.compute import MapPlan, compute_chunk, plan_map
 from arm_ik.capability.orientations import (
     OrientationSet,
@@ -173,6 +174,85 @@ class CompletenessReport:
     orientation_error: NDArray[np.float64]
     seconds: float
     options: dict[str, Any] = field(default_factory=dict)
+    diagnoses: list[Diagnosis] = field(default_factory=list)
+
+    @property
+    def bugs(self) -> list[Diagnosis]:
+        """The successes the exact solver cannot explain (its own answer is inconsistent)."""
+        return [d for d in self.diagnoses if not d.explained]
+
+
+@dataclass(frozen=True)
+class Diagnosis:
+    """Why a solver reached a cell the map marks unreachable.
+
+    A configuration ``q`` within the limits reaches the cell within the judge's tolerances. The
+    exact solver is consistent when ``FK(q)`` (reachable by construction) is feasible by
+    :func:`~arm_ik.analytic.swivel_partition` while the cell's own pose is not: the cell is then
+    unreachable exactly, but within the tolerances of a reachable pose — a tolerance effect.
+
+    Attributes:
+        cell: ``(ix, iy, iz, io)``.
+        q: the configuration found [rad], shape (7,).
+        position_error: [m]. orientation_error: [rad].
+        reached_pose_feasible: whether ``FK(q)`` is feasible for the exact solver.
+        violation: smallest joint-limit violation [rad] of any branch at any swivel for the
+            cell's pose (a sampled upper bound of it, see :func:`smallest_limit_violation`).
+        joints: 1-based joints that violate their limits there.
+    """
+
+    cell: tuple[int, int, int, int]
+    q: NDArray[np.float64]
+    position_error: float
+    orientation_error: float
+    reached_pose_feasible: bool
+    violation: float
+    joints: tuple[int, ...]
+
+    @property
+    def explained(self) -> bool:
+        """A tolerance effect: ``FK(q)`` is feasible, the cell's pose misses the limits."""
+        return self.reached_pose_feasible and self.violation > 0.0
+
+
+def smallest_limit_violation(arm: Arm, pose: NDArray[np.float64], *,
+                             samples: int = 200_001) -> tuple[float, tuple[int, ...]]:  # fmt: skip
+    """Smallest joint-limit violation [rad] over every branch and swivel, and its joints.
+
+    Evaluated on ``samples`` swivels over the circle, refined ±2e-5 rad around every breakpoint
+    of the pose's partition (where a joint meets a limit), each joint's distance to its range
+    taken modulo 2π. A value > 0 is an upper bound of the true minimum; ``swivel_partition``
+    decides feasibility, this measures how far from feasible a pose is.
+    """
+    arm = arm.in_root()
+    part = swivel_partition(arm, pose)
+    breaks = part.breaks[0][~np.isnan(part.breaks[0])]
+    grid = np.concatenate([np.linspace(-np.pi, np.pi, samples)]
+                          + [b + np.linspace(-2e-5, 2e-5, 4001) for b in breaks])  # fmt: skip
+    sol = all_solutions(arm, pose[None], grid[None])
+    q = sol.q[0]  # (M, 8, 7)
+    excess = np.full(q.shape, np.inf)
+    for turn in (-1.0, 0.0, 1.0):
+        shifted = q + 2.0 * np.pi * turn
+        excess = np.minimum(excess, np.maximum(np.maximum(arm.lower - shifted,
+                                                          shifted - arm.upper), 0.0))  # fmt: skip
+    worst = np.where(sol.exists[0], excess.max(axis=-1), np.inf)
+    i, b = np.unravel_index(int(np.argmin(worst)), worst.shape)
+    joints = tuple(int(j) + 1 for j in np.flatnonzero(excess[i, b] > 0))
+    return float(worst[i, b]), joints
+
+
+def diagnose(arm: Arm, ds: xr.Dataset, cell: NDArray[np.int64], q: NDArray[np.float64],
+             position_error: float, orientation_error: float) -> Diagnosis:  # fmt: skip
+    """The :class:`Diagnosis` of a cell marked unreachable that ``q`` reaches."""
+    arm = arm.in_root()
+    pose = cell_pose(ds, *(int(v) for v in cell))
+    reached = bool(swivel_partition(arm, arm.fk(q)).feasible[0])
+    violation, joints = smallest_limit_violation(arm, pose)
+    return Diagnosis(cell=tuple(int(v) for v in cell), q=np.asarray(q),  # type: ignore[arg-type]
+                     position_error=float(position_error),
+                     orientation_error=float(orientation_error),
+                     reached_pose_feasible=reached, violation=violation, joints=joints)  # fmt: skip
 
 
 def check_completeness(arm: Arm, ds: xr.Dataset, n: int = 2000, *, seed: int = 0,
@@ -189,10 +269,16 @@ def check_completeness(arm: Arm, ds: xr.Dataset, n: int = 2000, *, seed: int = 0
     options: dict[str, Any] = {"preset": "tuned", "time_budget": time_budget, "workers": workers}
     start = time.perf_counter()
     res = solve(arm.in_root(), poses, "dls", **options)
-    return CompletenessReport(cells=cells, success=np.asarray(res.success), q=np.asarray(res.q),
-                              position_error=np.asarray(res.position_error),
-                              orientation_error=np.asarray(res.orientation_error),
-                              seconds=time.perf_counter() - start, options=options)  # fmt: skip
+    seconds = time.perf_counter() - start
+    q, pos, ori = (
+        np.asarray(res.q),
+        np.asarray(res.position_error),
+        np.asarray(res.orientation_error),
+    )
+    found = [diagnose(arm, ds, cells[i], q[i], pos[i], ori[i]) for i in np.flatnonzero(res.success)]
+    return CompletenessReport(cells=cells, success=np.asarray(res.success), q=q,
+                              position_error=pos, orientation_error=ori, seconds=seconds,
+                              options=options, diagnoses=found)  # fmt: skip
 
 
 # --------------------------------------------------------------------------- sampled maps
@@ -212,7 +298,9 @@ class SampledComparison:
             (a sample elsewhere in the voxel or orientation bin reached them).
         fk_false_curve: (seconds, such cells) along its run.
         dls_cells: cells the DLS map tried.
-        dls_false: DLS successes on cells the exact map marks unreachable (should be 0).
+        dls_false: DLS successes on cells the exact map marks unreachable (each to diagnose).
+        dls_false_cells: those cells ``(ix, iy, iz, io)`` with DLS's configuration, position and
+            orientation errors.
         dls_stride: the DLS map's coarse grid takes every ``dls_stride``-th voxel per axis.
     """
 
@@ -226,6 +314,8 @@ class SampledComparison:
     dls_cells: int
     dls_false: int
     dls_stride: int
+    dls_false_cells: list[tuple[NDArray[np.int64], NDArray[np.float64], float, float]] = field(
+        default_factory=list)  # fmt: skip
 
     def found(self, method: str) -> float:
         """Fraction of the truly reachable cells ``method`` found within the budget."""
@@ -272,13 +362,14 @@ def compare_sampled_maps(arm: Arm, spec: MapSpec, *, budget: float | None = None
     curves: dict[str, tuple[list[float], list[int]]] = {EXACT: (exact_t, exact_f)}
     fk_t, fk_f, fk_wrong, samples = _fk_sampled(arm, plan, truth, limit, seed, fk_batch)
     curves[FK_SAMPLED] = (fk_t, fk_f)
-    dls_t, dls_f, tried, dls_false = _dls_map(arm, plan, truth, in_reach, limit, seed,
-                                              dls_stride, dls_batch)  # fmt: skip
+    dls_t, dls_f, tried, wrong = _dls_map(arm, plan, truth, in_reach, limit, seed, dls_stride,
+                                          dls_batch)  # fmt: skip
     curves[DLS_MAP] = (dls_t, dls_f)
     return SampledComparison(truly_reachable=total, exact_seconds=exact_t[-1], budget=limit,
                              curves=curves, fk_samples=samples, fk_false=fk_wrong[-1],
                              fk_false_curve=(fk_t, fk_wrong), dls_cells=tried,
-                             dls_false=dls_false, dls_stride=dls_stride)  # fmt: skip
+                             dls_false=len(wrong), dls_stride=dls_stride,
+                             dls_false_cells=wrong)  # fmt: skip
 
 
 def _fk_sampled(arm: Arm, plan: MapPlan, truth: NDArray[np.bool_], limit: float, seed: int,
@@ -307,7 +398,7 @@ def _fk_sampled(arm: Arm, plan: MapPlan, truth: NDArray[np.bool_], limit: float,
 
 def _dls_map(arm: Arm, plan: MapPlan, truth: NDArray[np.bool_], in_reach: NDArray[np.bool_],
              limit: float, seed: int, stride: int,
-             batch: int) -> tuple[list[float], list[int], int, int]:  # fmt: skip
+             batch: int) -> tuple[list[float], list[int], int, list[Any]]:  # fmt: skip
     grid, oset = plan.grid, plan.orientations
     m = len(oset)
     on = (np.arange(grid.side) - grid.half) % stride == 0
@@ -319,21 +410,26 @@ def _dls_map(arm: Arm, plan: MapPlan, truth: NDArray[np.bool_], in_reach: NDArra
     vi, oi = np.nonzero((dist >= plan.reach_min) & (dist <= plan.reach_max))
     order = np.random.default_rng(seed).permutation(vi.size)
     vi, oi = vi[order], oi[order]
-    times, found, count, false, tried = [0.0], [0], 0, 0, 0
+    times, found, count, tried = [0.0], [0], 0, 0
+    wrong: list[Any] = []
     start = time.perf_counter()
     while time.perf_counter() - start < limit and tried < vi.size:
         sl = slice(tried, tried + batch)
         poses = np.tile(np.eye(4), (len(vi[sl]), 1, 1))
         poses[:, :3, :3] = oset.rotations[oi[sl]]
         poses[:, :3, 3] = centres[vi[sl]]
-        ok = np.asarray(solve(arm, poses, "dls").success)
+        res = solve(arm, poses, "dls")
+        ok = np.asarray(res.success)
         cells = voxels[vi[sl]] * m + oi[sl]
         count += int(np.count_nonzero(ok & truth[cells]))
-        false += int(np.count_nonzero(ok & ~truth[cells]))
+        for j in np.flatnonzero(ok & ~truth[cells]):
+            cell = np.array([*np.unravel_index(voxels[vi[sl]][j], grid.shape), oi[sl][j]])
+            wrong.append((cell, np.asarray(res.q[j]), float(res.position_error[j]),
+                          float(res.orientation_error[j])))  # fmt: skip
         tried += len(cells)
         times.append(time.perf_counter() - start)
         found.append(count)
-    return times, found, tried, false
+    return times, found, tried, wrong
 
 
 # --------------------------------------------------------------------------- uniformity
