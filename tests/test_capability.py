@@ -441,9 +441,9 @@ def test_a_reached_unreachable_cell_is_diagnosed(maps: dict[str, Path]) -> None:
     ds = load(maps["human-so3"])
     cell = sample_cells(ds, 1, kind="unreachable", seed=5)[0]
     q = arm.q_mid  # any configuration within the limits: FK(q) is reachable by construction
-    d = diagnose(arm, ds, cell, q, 1e-6, 1e-6)
+    d = diagnose(arm, ds, cell, q, 1e-6, 1e-6, samples=2001)
     assert d.reached_pose_feasible and d.violation > 1e-3 and d.joints and d.explained
-    violation, joints = smallest_limit_violation(arm, arm.fk(q))
+    violation, joints = smallest_limit_violation(arm, arm.fk(q), samples=2001)
     assert violation == 0.0 and joints == ()
 
 

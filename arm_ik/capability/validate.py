@@ -243,12 +243,13 @@ def smallest_limit_violation(arm: Arm, pose: NDArray[np.float64], *,
 
 
 def diagnose(arm: Arm, ds: xr.Dataset, cell: NDArray[np.int64], q: NDArray[np.float64],
-             position_error: float, orientation_error: float) -> Diagnosis:  # fmt: skip
+             position_error: float, orientation_error: float, *,
+             samples: int = 200_001) -> Diagnosis:  # fmt: skip
     """The :class:`Diagnosis` of a cell marked unreachable that ``q`` reaches."""
     arm = arm.in_root()
     pose = cell_pose(ds, *(int(v) for v in cell))
     reached = bool(swivel_partition(arm, arm.fk(q)).feasible[0])
-    violation, joints = smallest_limit_violation(arm, pose)
+    violation, joints = smallest_limit_violation(arm, pose, samples=samples)
     return Diagnosis(cell=tuple(int(v) for v in cell), q=np.asarray(q),  # type: ignore[arg-type]
                      position_error=float(position_error),
                      orientation_error=float(orientation_error),
