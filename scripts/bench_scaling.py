@@ -33,7 +33,8 @@ from pathlib import Path
 import arm_ik
 from arm_ik.cluster import ClusterSpec, Executor, worker_arm
 from arm_ik.cluster.arm import ArmSpec
-from arm_ik.sweep.run import SweepConfig, build_targets, run_sweep
+from arm_ik.sweep.config import SweepConfig, build_targets
+from arm_ik.sweep.run import run_sweep
 
 EMPTY_TASKS = 2000
 ROUND_TRIPS = 100

@@ -32,7 +32,8 @@ from arm_ik.cli import main
 from arm_ik.cluster import IN_PROCESS, SCHEDULER_ENV, ClusterSpec, Executor
 from arm_ik.exceptions import ClusterError, InvalidInputError, SweepError
 from arm_ik.sweep import integrity
-from arm_ik.sweep.run import TIME_COLUMNS, SweepConfig, run_sweep
+from arm_ik.sweep.config import SweepConfig
+from arm_ik.sweep.run import TIME_COLUMNS, run_sweep
 
 ARM_IK = str(Path(sys.executable).with_name("arm-ik"))
 MIXED = SweepConfig(model="human-left", solvers=("paper", "analytic", "dls"), samples=150,

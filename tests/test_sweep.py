@@ -16,7 +16,8 @@ from arm_ik import SOLVERS, Arm, RawSolution, register_solver
 from arm_ik.exceptions import InvalidInputError, SweepError, UnsupportedArmError
 from arm_ik.plots import plot_sweep
 from arm_ik.pose import rotation_angle
-from arm_ik.sweep.run import TIME_COLUMNS, SweepConfig, build_targets, run_sweep
+from arm_ik.sweep.config import SweepConfig, build_targets
+from arm_ik.sweep.run import TIME_COLUMNS, run_sweep
 from arm_ik.sweep.targets import (
     arm_reach,
     grid_side,

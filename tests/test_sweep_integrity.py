@@ -21,15 +21,9 @@ from arm_ik import Arm, load_arm
 from arm_ik.cli import main
 from arm_ik.exceptions import InvalidInputError, OutputError, OutputInUseError, SweepError
 from arm_ik.sweep import integrity
+from arm_ik.sweep.config import SWEEP_DLS_OPTIONS, SweepConfig, build_targets, sweep_meta
 from arm_ik.sweep.parts import part_fingerprint
-from arm_ik.sweep.run import (
-    SWEEP_DLS_OPTIONS,
-    TIME_COLUMNS,
-    SweepConfig,
-    build_targets,
-    run_sweep,
-    sweep_meta,
-)
+from arm_ik.sweep.run import TIME_COLUMNS, run_sweep
 
 ARM_IK = str(Path(sys.executable).with_name("arm-ik"))
 SMALL = ["--solvers", "analytic", "--targets", "joint", "--samples", "200", "--part-size", "50",

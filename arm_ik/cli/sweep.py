@@ -15,7 +15,8 @@ from arm_ik.cluster import SCHEDULER_ENV, ClusterSpec
 from arm_ik.cluster.executor import CONNECT_TIMEOUT
 from arm_ik.exceptions import ArmIKError, InvalidInputError
 from arm_ik.model import BUILTIN_MODELS
-from arm_ik.sweep import run as sweep
+from arm_ik.sweep import config as sweep_config
+from arm_ik.sweep.run import run_sweep
 
 HELP = "run solvers over workspace targets; write tables and plots"
 DESCRIPTION = (
@@ -46,7 +47,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--solvers",
-        default=",".join(sweep.DEFAULT_SOLVERS),
+        default=",".join(sweep_config.DEFAULT_SOLVERS),
         help="comma-separated registered solvers, each once (default: %(default)s)",
     )
     p.add_argument(
@@ -59,7 +60,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--samples",
         type=int,
-        default=sweep.DEFAULT_SAMPLES,
+        default=sweep_config.DEFAULT_SAMPLES,
         metavar="N",
         help="at most N targets per target set: joint has N, grid the largest full grid of "
         "<= N targets (at least 19 x orientations) (default: %(default)s)",
@@ -68,14 +69,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--orientations",
         type=int,
-        default=sweep.DEFAULT_ORIENTATIONS,
+        default=sweep_config.DEFAULT_ORIENTATIONS,
         metavar="K",
         help="orientations per grid position (default: %(default)s)",
     )
     p.add_argument(
         "--part-size",
         type=int,
-        default=sweep.DEFAULT_PART_SIZE,
+        default=sweep_config.DEFAULT_PART_SIZE,
         metavar="M",
         help="targets per part file, the unit of resuming (default: %(default)s)",
     )
@@ -134,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
     """Run (or resume) the sweep, print its summary and draw its plots."""
     from tqdm import tqdm  # imported here: ``import arm_ik`` stays light
 
-    config = sweep.SweepConfig(
+    config = sweep_config.SweepConfig(
         model=args.model,
         solvers=tuple(s.strip() for s in args.solvers.split(",") if s.strip()),
         targets=tuple(t.strip() for t in args.targets.split(",") if t.strip()),
@@ -156,7 +157,7 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         with _sigterm_interrupts():
-            sweep.run_sweep(arm, config, out, overwrite=args.overwrite, progress=progress,
+            run_sweep(arm, config, out, overwrite=args.overwrite, progress=progress,
                             report=report, cluster=cluster)  # fmt: skip
     except KeyboardInterrupt:
         print(f"arm-ik: interrupted; finished parts are kept in {out / 'parts'}; "

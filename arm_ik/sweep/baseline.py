@@ -18,7 +18,8 @@ from pathlib import Path
 from typing import Any
 
 from arm_ik.model import BUILTIN_MODELS, load_arm
-from arm_ik.sweep.run import SweepConfig, run_sweep
+from arm_ik.sweep.config import SweepConfig
+from arm_ik.sweep.run import run_sweep
 
 MODELS = tuple(BUILTIN_MODELS)
 """The models with a committed baseline: every built-in model."""
