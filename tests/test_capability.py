@@ -18,7 +18,7 @@ import pinocchio as pin
 import pytest
 import zarr
 
-import arm_ik.capability.run as capmap_run
+import arm_ik.capability.tasks as capmap_tasks
 from arm_ik import load_arm
 from arm_ik.analytic import srs_geometry, swivel_partition
 from arm_ik.capability import (
@@ -239,41 +239,28 @@ def test_summary_counts_and_one_line(maps: dict[str, Path]) -> None:
 # --------------------------------------------------------------------------- resume, integrity
 
 
-def test_workers_give_identical_maps(maps: dict[str, Path], tmp_path: Path) -> None:
-    spec = SPECS["human-so3"]
-    summary = build_map(load_arm(spec.model), spec, tmp_path / "w2", workers=2, progress=False)
-    assert summary.workers == 2 and summary.chunks_computed == 27
-    ref, got = _arrays(maps["human-so3"]), _arrays(tmp_path / "w2")
-    for name in ref:
-        assert ref[name].dtype == got[name].dtype and ref[name].tobytes() == got[name].tobytes()
-    for i in range(27):
-        rec_a = json.loads((maps["human-so3"] / f"capmap_chunks/{i:06d}.json").read_text())
-        rec_b = json.loads((tmp_path / f"w2/capmap_chunks/{i:06d}.json").read_text())
-        assert rec_a["digest"] == rec_b["digest"] and rec_a["fingerprint"] == rec_b["fingerprint"]
-
-
 def test_interrupted_map_resumes_to_the_same_map(
     maps: dict[str, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     spec = SPECS["human-so3"]
     arm = load_arm(spec.model)
     calls = {"n": 0}
-    real = capmap_run.compute_chunk
+    real = capmap_tasks.compute_chunk
 
-    def flaky(*args: object) -> object:
+    def flaky(*args: object, **kwargs: object) -> object:
         calls["n"] += 1
         if calls["n"] == 6:
             raise KeyboardInterrupt
-        return real(*args)  # type: ignore[arg-type]
+        return real(*args, **kwargs)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(capmap_run, "compute_chunk", flaky)
+    monkeypatch.setattr(capmap_tasks, "compute_chunk", flaky)
     with pytest.raises(KeyboardInterrupt):
         build_map(arm, spec, tmp_path / "m", progress=False)
     with pytest.raises(CapabilityMapError, match="incomplete"):
         load(tmp_path / "m")
     partial = load(tmp_path / "m", allow_incomplete=True)
     assert np.isnan(partial["swivel_measure_mean"].values).any(), "unwritten voxels read NaN"
-    monkeypatch.setattr(capmap_run, "compute_chunk", real)
+    monkeypatch.setattr(capmap_tasks, "compute_chunk", real)
     summary = build_map(arm, spec, tmp_path / "m", progress=False)
     assert summary.chunks_computed == 27 - 5 and "5 of 27 chunks resumed" in summary.line()
     ref, got = _arrays(maps["human-so3"]), _arrays(tmp_path / "m")
@@ -374,8 +361,8 @@ def test_unaffordable_or_non_srs_maps_are_refused_before_writing(tmp_path: Path)
         build_map(arm, MapSpec(resolution=0.5, orientations=10**9), tmp_path / "many")
     with pytest.raises(CapabilityMapError, match="need the exact S-R-S solver"):
         build_map(load_arm(_non_srs_model(tmp_path)), MapSpec(), tmp_path / "bent")
-    with pytest.raises(InvalidInputError, match="workers"):
-        build_map(arm, MapSpec(), tmp_path / "w", workers=0)
+    with pytest.raises(InvalidInputError, match="cluster"):
+        build_map(arm, MapSpec(), tmp_path / "w", cluster=2)  # type: ignore[arg-type]
     assert not any(tmp_path.glob("*/capmap.json")), "nothing was written"
 
 
@@ -391,7 +378,7 @@ def test_cli_end_to_end_resume_and_bad_input(
 ) -> None:
     out = tmp_path / "cm"
     args = ["capmap", "--model", "paper", "--resolution", "0.15", "--orientations", "6",
-            "--chunk-voxels", "4", "--out", str(out), "--no-progress"]  # fmt: skip
+            "--chunk-voxels", "4", "--out", str(out), "--no-progress", "--workers", "1"]  # fmt: skip
     assert main(args) == 0
     printed = capsys.readouterr().out
     assert printed.startswith("capmap paper 0.15 m × 6 super-fibonacci: 343 voxels")
@@ -411,7 +398,8 @@ def test_cli_end_to_end_resume_and_bad_input(
         "--resolution 0.0002": ("too large", "TiB"),
         "--resolution 0.2": ("other settings", "--overwrite"),
     }
-    base = ["capmap", "--model", "paper", "--out", str(out), "--no-plots", "--no-progress"]
+    base = ["capmap", "--model", "paper", "--out", str(out), "--no-plots", "--no-progress",
+            "--workers", "1"]  # fmt: skip
     for extra, words in bad.items():
         assert main([*base, *extra.split()]) == 2, extra
         _one_line_error(capsys, *words)

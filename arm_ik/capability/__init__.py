@@ -12,7 +12,10 @@ dexterity index no sampled map has. The modules follow the data:
   :func:`compute_chunk`;
 * :mod:`~arm_ik.capability.store`: the Zarr store, chunk records and resume (:class:`MapStore`),
   resource checks, :func:`load` and :func:`cell_pose`;
-* :mod:`~arm_ik.capability.run`: the driver :func:`build_map` and its :class:`MapSummary`;
+* :mod:`~arm_ik.capability.tasks`: :func:`~arm_ik.capability.tasks.map_chunk`, one chunk as a
+  task (computed and written by its worker);
+* :mod:`~arm_ik.capability.run`: the drivers :func:`build_map` / :func:`build_maps` (chunks as
+  tasks on :mod:`arm_ik.cluster`) and their :class:`MapSummary`;
 * :mod:`~arm_ik.capability.validate`: soundness, completeness, sampled maps, uniformity.
 
 xarray, zarr and dask are imported only when a map is written or read.
@@ -21,19 +24,21 @@ xarray, zarr and dask are imported only when a map is written or read.
 from arm_ik.capability.compute import ChunkResult, MapPlan, compute_chunk, plan_map
 from arm_ik.capability.grid import VoxelGrid
 from arm_ik.capability.orientations import OrientationSet
-from arm_ik.capability.run import MapSummary, build_map
+from arm_ik.capability.run import MapJob, MapSummary, build_map, build_maps
 from arm_ik.capability.spec import CapabilityMapError, MapSpec
 from arm_ik.capability.store import cell_pose, load
 
 __all__ = [
     "CapabilityMapError",
     "ChunkResult",
+    "MapJob",
     "MapPlan",
     "MapSpec",
     "MapSummary",
     "OrientationSet",
     "VoxelGrid",
     "build_map",
+    "build_maps",
     "cell_pose",
     "compute_chunk",
     "load",

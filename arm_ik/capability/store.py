@@ -139,10 +139,15 @@ def check_resources(estimate: ResourceEstimate, directory: str | Path, what: str
 # --------------------------------------------------------------------------- identity
 
 
-def map_identity(arm: Arm, plan: MapPlan) -> dict[str, Any]:
-    """Everything that determines the map's values and layout, as JSON values."""
+def map_identity(arm: Arm, plan: MapPlan, extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Everything that determines the map's values and layout, as JSON values.
+
+    ``extra`` (e.g. a population row: its name and segment lengths) is added under
+    ``"extra"`` when given, so a map made for it is told apart from any other; without it the
+    identity (and the fingerprint) is what it always was.
+    """
     oset = plan.orientations
-    return {
+    identity = {
         "format": FORMAT,
         "spec": plan.spec.as_dict(),
         "model": {
@@ -157,6 +162,9 @@ def map_identity(arm: Arm, plan: MapPlan) -> dict[str, Any]:
                          "sha256": integrity.fingerprint(oset.quaternions)},
         "chunk_voxels": plan.chunk_voxels,
     }  # fmt: skip
+    if extra is not None:
+        identity["extra"] = json.loads(json.dumps(dict(extra)))
+    return identity
 
 
 def versions() -> dict[str, str | None]:
@@ -179,12 +187,12 @@ class MapStore:
     Use :meth:`open`; then :meth:`is_done` / :meth:`write` per chunk and :meth:`finish`.
     """
 
-    def __init__(self, out_dir: Path, arm: Arm, plan: MapPlan,
-                 lock: integrity.OutputLock) -> None:  # fmt: skip
+    def __init__(self, out_dir: Path, arm: Arm, plan: MapPlan, lock: integrity.OutputLock,
+                 extra: Mapping[str, Any] | None = None) -> None:  # fmt: skip
         self.out = out_dir
         self.arm = arm
         self.plan = plan
-        self.identity = map_identity(arm, plan)
+        self.identity = map_identity(arm, plan, extra)
         self.fingerprint = integrity.fingerprint(self.identity)
         self._lock = lock
         self._group: Any = None
@@ -195,14 +203,21 @@ class MapStore:
         return self.out / MAP_NAME
 
     @property
+    def n_chunks(self) -> int:
+        """Chunks of the map."""
+        return self.plan.n_chunks
+
+    @property
     def chunks_dir(self) -> Path:
         """Where the chunk records are."""
         return self.out / CHUNKS_DIR
 
     @classmethod
-    def open(cls, out_dir: str | Path, arm: Arm, plan: MapPlan, *,
-             overwrite: bool = False) -> MapStore:  # fmt: skip
+    def open(cls, out_dir: str | Path, arm: Arm, plan: MapPlan, *, overwrite: bool = False,
+             extra: Mapping[str, Any] | None = None) -> MapStore:  # fmt: skip
         """Lock ``out_dir``, check it holds this map or none, create the store if needed.
+
+        ``extra`` is part of the map's identity (:func:`map_identity`).
 
         Raises:
             CapabilityMapError: the directory cannot be created, or holds a map with other
@@ -217,7 +232,7 @@ class MapStore:
                                      f"{err.strerror or err}") from None  # fmt: skip
         lock = integrity.OutputLock(out).acquire()
         try:
-            store = cls(out, arm, plan, lock)
+            store = cls(out, arm, plan, lock, extra)
             store._prepare(overwrite)
         except BaseException:
             lock.release()
@@ -299,12 +314,11 @@ class MapStore:
         return self._group
 
     def _record_path(self, index: int) -> Path:
-        return self.chunks_dir / f"{index:06d}.json"
+        return record_path(self.out, index)
 
     def chunk_fingerprint(self, index: int) -> str:
-        """Fingerprint of chunk ``index``: the map's, the index and the voxel slices."""
-        block = [[s.start, s.stop] for s in self.plan.block(index)]
-        return integrity.fingerprint(self.fingerprint, int(index), block)
+        """Fingerprint of chunk ``index`` (:func:`chunk_fingerprint`)."""
+        return chunk_fingerprint(self.fingerprint, self.plan, index)
 
     def record(self, index: int) -> dict[str, Any] | None:
         """The record of chunk ``index`` if it parses and carries the expected fingerprint."""
@@ -330,16 +344,8 @@ class MapStore:
         return bool(_digest(stored) == rec.get("digest"))
 
     def write(self, result: ChunkResult) -> None:
-        """Write the chunk's arrays into its region, then its record (atomically)."""
-        try:
-            for name in self._names():
-                self.group[name][result.block] = result.arrays[name]
-        except OSError as err:
-            raise CapabilityMapError(f"cannot write {self.path}: {err.strerror or err}") from None
-        rec = {"index": result.index, "fingerprint": self.chunk_fingerprint(result.index),
-               "digest": _digest(result.arrays), "counts": result.counts,
-               "seconds": result.seconds, "solver_seconds": result.solver_seconds}  # fmt: skip
-        integrity.atomic_write_text(self._record_path(result.index), json.dumps(rec) + "\n")
+        """Write the chunk's arrays into its region, then its record (see :func:`write_chunk`)."""
+        write_chunk(self.out, self.plan, self.fingerprint, result, group=self.group)
 
     def totals(self) -> dict[str, float]:
         """Sums of every record's counts and seconds (only valid records)."""
@@ -368,9 +374,7 @@ class MapStore:
         integrity.atomic_write_text(self.out / f"{SUMMARY_NAME}.md", markdown)
 
     def _names(self) -> list[str]:
-        names = [n for n in VARIABLES if n != "direction_reachable"]
-        return names + (["direction_reachable"] if self.plan.orientations.directions is not None
-                        else [])  # fmt: skip
+        return variable_names(self.plan)
 
     def close(self) -> None:
         """Release the lock."""
@@ -383,6 +387,60 @@ class MapStore:
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:  # fmt: skip
         self.close()
+
+
+def variable_names(plan: MapPlan) -> list[str]:
+    """The data variables a map of ``plan`` stores (``direction_reachable`` for Zacharias)."""
+    names = [n for n in VARIABLES if n != "direction_reachable"]
+    return names + (["direction_reachable"] if plan.orientations.directions is not None
+                    else [])  # fmt: skip
+
+
+def chunk_fingerprint(map_fingerprint: str, plan: MapPlan, index: int) -> str:
+    """Fingerprint of chunk ``index``: the map's, the index and the voxel slices."""
+    block = [[s.start, s.stop] for s in plan.block(index)]
+    return integrity.fingerprint(map_fingerprint, int(index), block)
+
+
+def record_path(out_dir: str | Path, index: int) -> Path:
+    """The record file of chunk ``index`` in the output directory ``out_dir``."""
+    return Path(out_dir) / CHUNKS_DIR / f"{int(index):06d}.json"
+
+
+def write_chunk(out_dir: str | Path, plan: MapPlan, map_fingerprint: str, result: ChunkResult,
+                *, group: Any = None) -> None:  # fmt: skip
+    """Write a chunk's arrays into its region of ``out_dir/capmap.zarr``, then its record.
+
+    What a worker runs, in this process or on a Dask worker: the region is exactly one Zarr
+    chunk of every variable, so writers of different chunks never touch the same object; the
+    record (the chunk's fingerprint and the SHA-256 of its arrays) is written atomically after
+    the data, so a chunk is never recorded before it is complete.
+
+    Args:
+        out_dir: the map's output directory (on a file system the workers share).
+        plan: the map's plan.
+        map_fingerprint: the map's fingerprint (``capmap.json``).
+        result: the chunk.
+        group: the store's open Zarr group (``None``: opened here).
+
+    Raises:
+        CapabilityMapError: the store cannot be written.
+    """
+    path = Path(out_dir) / MAP_NAME
+    try:
+        if group is None:
+            import zarr
+
+            group = zarr.open_group(path, mode="r+")
+        for name in variable_names(plan):
+            group[name][result.block] = result.arrays[name]
+    except OSError as err:
+        raise CapabilityMapError(f"cannot write {path}: {err.strerror or err}") from None
+    rec = {"index": result.index,
+           "fingerprint": chunk_fingerprint(map_fingerprint, plan, result.index),
+           "digest": _digest(result.arrays), "counts": result.counts,
+           "seconds": result.seconds, "solver_seconds": result.solver_seconds}  # fmt: skip
+    integrity.atomic_write_text(record_path(out_dir, result.index), json.dumps(rec) + "\n")
 
 
 def _chunks(plan: MapPlan, name: str) -> tuple[int, ...]:

@@ -7,14 +7,17 @@ import sys
 from pathlib import Path
 
 from arm_ik.capability.spec import DEFAULT_ORIENTATIONS, DEFAULT_RESOLUTION, MapSpec
+from arm_ik.cli._common import add_cluster_arguments, cluster_from_args, sigterm_interrupts
 from arm_ik.exceptions import ArmIKError, InvalidInputError
 from arm_ik.model import BUILTIN_MODELS, load_arm
 
 HELP = "build the exact capability map (voxels × orientations) of an S-R-S arm"
 DESCRIPTION = (
     "Solve every cell (voxel × hand orientation) of the reach of an S-R-S arm exactly and "
-    "write OUT/capmap.zarr (xarray/Zarr), capmap_summary.json/.md and plots/. An interrupted "
-    "map resumes when rerun with the same arguments."
+    "write OUT/capmap.zarr (xarray/Zarr), capmap_summary.json/.md and plots/. Each chunk is a "
+    "task run on Dask: a local cluster of one worker per core by default, this process with "
+    "--workers 1, or an existing cluster with --scheduler; workers write their chunks to the "
+    "store. An interrupted map resumes when rerun with the same arguments."
 )
 DEFAULT_OUT = "results/capmap"
 
@@ -43,13 +46,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="R",
         help="Zacharias set: rolls about each approach direction (with --directions)",
     )
-    p.add_argument(
-        "--workers",
-        type=int,
-        default=1,
-        metavar="W",
-        help="threads computing chunks; results do not depend on it (default: 1)",
-    )
+    add_cluster_arguments(p, "chunk")
     p.add_argument("--chunk-voxels", type=int, default=None, metavar="B",
                    help="edge of a chunk's voxel block, the unit of resuming (default: about "
                         "131,072 cells per chunk)")  # fmt: skip
@@ -90,9 +87,11 @@ def run(args: argparse.Namespace) -> int:
     spec = spec_from_args(args)
     arm = load_arm(args.model)
     out = Path(args.out)
+    cluster = cluster_from_args(args)
     try:
-        summary = build_map(arm, spec, out, workers=args.workers, overwrite=args.overwrite,
-                            progress=args.progress)  # fmt: skip
+        with sigterm_interrupts():
+            summary = build_map(arm, spec, out, cluster=cluster, overwrite=args.overwrite,
+                                progress=args.progress, report=_report)  # fmt: skip
     except KeyboardInterrupt:
         print(f"arm-ik: interrupted; finished chunks are kept in {out}; rerun the same command "
               "to resume", file=sys.stderr)  # fmt: skip
@@ -109,3 +108,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"plots: {', '.join(p.name for p in paths if p.suffix == '.png')} in {out / 'plots'}")
     print(f"map: {summary.path} (arm_ik.capability.load); summary: {out / 'capmap_summary.md'}")
     return 0
+
+
+def _report(line: str) -> None:
+    print(f"arm-ik: {line}", file=sys.stderr)

@@ -3,16 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
-import signal
 import sys
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from types import FrameType
 
-from arm_ik.cluster import SCHEDULER_ENV, ClusterSpec
-from arm_ik.cluster.executor import CONNECT_TIMEOUT
+from arm_ik.cli._common import add_cluster_arguments, cluster_from_args, sigterm_interrupts
 from arm_ik.exceptions import ArmIKError, InvalidInputError
 from arm_ik.model import BUILTIN_MODELS
 from arm_ik.sweep import run as sweep
@@ -86,26 +82,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="SOLVER.KEY=VALUE",
         help="solver keyword option, e.g. dls.restarts=50 (repeatable)",
     )
-    p.add_argument(
-        "--workers",
-        type=int,
-        metavar="N",
-        help="worker processes of a local Dask cluster; 1 runs every part in this process "
-        "(default: one per core, unless --scheduler or $" + SCHEDULER_ENV + " is given)",
-    )
-    p.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        help="address of a running Dask scheduler, e.g. tcp://10.0.0.5:8786; OUT must be on a "
-        "file system its workers share (default: $" + SCHEDULER_ENV + ")",
-    )
-    p.add_argument(
-        "--connect-timeout",
-        type=float,
-        default=CONNECT_TIMEOUT,
-        metavar="S",
-        help="seconds allowed to reach the scheduler (default: %(default)g)",
-    )
+    add_cluster_arguments(p, "part")
     p.add_argument("--out", default="results", help="output directory (default: results)")
     p.add_argument("--overwrite", action="store_true",
                    help="discard the sweep OUT holds (other settings, or no valid meta.json) "
@@ -142,8 +119,7 @@ def run(args: argparse.Namespace) -> int:
         part_size=args.part_size, solver_options=solver_options(args.option),
         root=args.root, tip=args.tip,
     )  # fmt: skip
-    cluster = ClusterSpec.from_environment(args.workers, args.scheduler,
-                                           timeout=args.connect_timeout)  # fmt: skip
+    cluster = cluster_from_args(args)
     arm = config.load_arm()
     out = Path(args.out)
 
@@ -155,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
         tqdm.write(f"arm-ik: {line}", file=sys.stderr)
 
     try:
-        with _sigterm_interrupts():
+        with sigterm_interrupts():
             sweep.run_sweep(arm, config, out, overwrite=args.overwrite, progress=progress,
                             report=report, cluster=cluster)  # fmt: skip
     except KeyboardInterrupt:
@@ -173,21 +149,3 @@ def run(args: argparse.Namespace) -> int:
         print(f"plots: {', '.join(p.name for p in paths if p.suffix == '.png')} in {out / 'plots'}")
     print(f"results: {out / 'results.parquet'} ({out / 'meta.json'}, {out / 'summary.json'})")
     return 0
-
-
-@contextlib.contextmanager
-def _sigterm_interrupts() -> Iterator[None]:
-    """SIGTERM acts as Ctrl-C while the sweep runs: the cluster is closed, the parts kept."""
-
-    def interrupt(signum: int, frame: FrameType | None) -> None:
-        raise KeyboardInterrupt
-
-    try:
-        previous = signal.signal(signal.SIGTERM, interrupt)
-    except ValueError:  # not the main thread: leave SIGTERM alone
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
