@@ -188,6 +188,30 @@ class ClusterError(ArmIKError):
     """
 
 
+class PopulationError(ArmIKError):
+    """A population file cannot be used: unreadable, empty, a column missing, a bad value.
+
+    Attributes:
+        path: the file.
+        problem: what is wrong.
+        line: 1-based line of the file (the header is line 1), or ``None``.
+        column: the offending column, or ``None``.
+    """
+
+    def __init__(self, path: str | Path, problem: str, *, line: int | None = None,
+                 column: str | None = None) -> None:  # fmt: skip
+        self.path = str(path)
+        self.problem = problem
+        self.line = line
+        self.column = column
+        where = [self.path]
+        if line is not None:
+            where.append(f"line {line}")
+        if column is not None:
+            where.append(f"column '{column}'")
+        super().__init__(f"{', '.join(where)}: {problem}")
+
+
 class OutputError(ArmIKError):
     """An output store cannot be written, locked or afforded (unwritable, in use, too large)."""
 

@@ -8,8 +8,9 @@ from pathlib import Path
 
 from arm_ik.capability.spec import DEFAULT_ORIENTATIONS, DEFAULT_RESOLUTION, MapSpec
 from arm_ik.cli._common import add_cluster_arguments, cluster_from_args, sigterm_interrupts
+from arm_ik.cluster import ClusterSpec
 from arm_ik.exceptions import ArmIKError, InvalidInputError
-from arm_ik.model import BUILTIN_MODELS, load_arm
+from arm_ik.model import BUILTIN_MODELS, Arm, load_arm
 
 HELP = "build the exact capability map (voxels × orientations) of an S-R-S arm"
 DESCRIPTION = (
@@ -50,6 +51,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--chunk-voxels", type=int, default=None, metavar="B",
                    help="edge of a chunk's voxel block, the unit of resuming (default: about "
                         "131,072 cells per chunk)")  # fmt: skip
+    p.add_argument("--population", default=None, metavar="FILE.csv",
+                   help="one map per row of segment lengths (name, upper_arm_m, forearm_m, "
+                        "optional hand_m, source, weight), all rows one job, combined into "
+                        "OUT/population.zarr and plots of the share of the population reaching "
+                        "each voxel (example: models/population/)")  # fmt: skip
     p.add_argument("--out", default=DEFAULT_OUT, help=f"output directory (default: {DEFAULT_OUT})")
     p.add_argument("--overwrite", action="store_true",
                    help="replace the map in OUT (even with other settings)")  # fmt: skip
@@ -88,6 +94,8 @@ def run(args: argparse.Namespace) -> int:
     arm = load_arm(args.model)
     out = Path(args.out)
     cluster = cluster_from_args(args)
+    if args.population is not None:
+        return _run_population(args, spec, arm, out, cluster)
     try:
         with sigterm_interrupts():
             summary = build_map(arm, spec, out, cluster=cluster, overwrite=args.overwrite,
@@ -112,3 +120,32 @@ def run(args: argparse.Namespace) -> int:
 
 def _report(line: str) -> None:
     print(f"arm-ik: {line}", file=sys.stderr)
+
+
+def _run_population(args: argparse.Namespace, spec: MapSpec, arm: Arm, out: Path,
+                    cluster: ClusterSpec) -> int:  # fmt: skip
+    """``--population FILE``: every row's map as one job, the population map, its plots."""
+    from arm_ik.population import build_population, read_population
+
+    population = read_population(args.population)  # bad rows: one line, exit 2
+    try:
+        with sigterm_interrupts():
+            summary = build_population(arm, population, spec, out, cluster=cluster,
+                                       overwrite=args.overwrite, progress=args.progress,
+                                       report=_report)  # fmt: skip
+    except KeyboardInterrupt:
+        print(f"arm-ik: interrupted; finished chunks are kept in {out / 'arms'}; rerun the same "
+              "command to resume", file=sys.stderr)  # fmt: skip
+        return 130
+    print(summary.line())
+    if not args.no_plots:
+        from arm_ik import plots  # matplotlib is slow to import: only when drawing
+
+        try:
+            paths = plots.plot_population(out)
+        except OSError as err:
+            raise ArmIKError(f"cannot write plots to {out / 'plots'}: {err.strerror}") from None
+        print(f"plots: {', '.join(p.name for p in paths if p.suffix == '.png')} in {out / 'plots'}")
+    print(f"population map: {summary.path} (arm_ik.population.load_population); per-arm maps "
+          f"in {out / 'arms'}; summary: {out / 'population_summary.md'}")  # fmt: skip
+    return 0

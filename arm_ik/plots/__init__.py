@@ -26,6 +26,11 @@ from arm_ik.plots.capability import (
     plot_reachability_histogram,
     voxel_at,
 )
+from arm_ik.plots.population import (
+    plot_population,
+    plot_population_index,
+    plot_population_levels,
+)
 from arm_ik.plots.sweep import (
     plot_error_cdfs,
     plot_reachability,
@@ -55,6 +60,9 @@ __all__ = [
     "plot_objective_swivels",
     "plot_orientation_sphere",
     "plot_paper_statuses",
+    "plot_population",
+    "plot_population_index",
+    "plot_population_levels",
     "plot_reach_swivel",
     "plot_reachability",
     "plot_reachability_histogram",
