@@ -378,7 +378,8 @@ def test_cli_end_to_end_resume_and_bad_input(
 ) -> None:
     out = tmp_path / "cm"
     args = ["capmap", "--model", "paper", "--resolution", "0.15", "--orientations", "6",
-            "--chunk-voxels", "4", "--out", str(out), "--no-progress", "--workers", "1"]  # fmt: skip
+            "--chunk-voxels", "4", "--out", str(out), "--no-progress",
+            "--workers", "1"]  # fmt: skip
     assert main(args) == 0
     printed = capsys.readouterr().out
     assert printed.startswith("capmap paper 0.15 m × 6 super-fibonacci: 343 voxels")

@@ -268,7 +268,7 @@ def _run(jobs: Sequence[MapJob], executor: Executor, threads: int, *, overwrite:
                                                     extra=j.extra))
                   for j, arm, plan in zip(jobs, arms, plans, strict=True)]  # fmt: skip
         todo = [[i for i in range(store.n_chunks) if not store.is_done(i)] for store in stores]
-        order = _interleaved(todo)
+        order = interleave(todo)
         total = sum(p.n_chunks for p in plans)
         bar = _progress_bar(total, len(order), progress,
                             desc or f"capmap {jobs[0].spec.model}")  # fmt: skip
@@ -303,7 +303,7 @@ def _run(jobs: Sequence[MapJob], executor: Executor, threads: int, *, overwrite:
     return summaries
 
 
-def _interleaved(todo: Sequence[Sequence[int]]) -> list[tuple[int, int]]:
+def interleave(todo: Sequence[Sequence[int]]) -> list[tuple[int, int]]:
     """``(map, chunk)`` pairs: round robin over the maps, :data:`INTERLEAVE` maps at a time."""
     order: list[tuple[int, int]] = []
     for g in range(0, len(todo), INTERLEAVE):

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
@@ -29,7 +30,7 @@ LEVEL_COLOURS = ("#c6dbef", "#6baed6", "#08519c")
 """Fill of the bands ≥ p1, ≥ p2, ≥ p3 (light to dark: the darker, the more people reach it)."""
 
 
-def _planes(fig: Figure) -> list[object]:
+def _planes(fig: Figure) -> list[Axes]:
     return list(fig.subplots(1, 3))
 
 
@@ -98,7 +99,7 @@ def plot_population_index(ds: xr.Dataset) -> Figure:
         ax.set_ylabel(f"{_AXIS[v]} − shoulder [m]")
         ax.set_aspect("equal")
     assert image is not None
-    axes[0].legend(fontsize=8, loc="upper left")  # type: ignore[attr-defined]
+    axes[0].legend(fontsize=8, loc="upper left")
     fig.colorbar(image, ax=axes, shrink=0.85,
                  label="mean reachability index (fraction of orientations)")  # fmt: skip
     fig.suptitle(f"Population map of {ds.attrs['model']}: mean reachability index over "

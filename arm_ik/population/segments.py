@@ -213,7 +213,7 @@ def _direction(arm: Arm, joints: dict[str | None, ET.Element], placements: list[
     """``u``: the direction, in the root frame at ``q = 0``, of joint ``k``'s origin translation."""
     element = joints[arm.joint_names[k - 1]]
     t = _xyz(element)
-    origin_rotation = transform_from_xyz_rpy([0.0, 0.0, 0.0], _rpy(element))[:3, :3]
+    origin_rotation = transform_from_xyz_rpy([0.0, 0.0, 0.0], _rpy(element).tolist())[:3, :3]
     parent_rotation = placements[k].rotation @ origin_rotation.T  # oMi[k] = parent · origin
     return np.asarray(parent_rotation @ (t / np.linalg.norm(t)))
 
