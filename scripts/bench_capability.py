@@ -15,8 +15,12 @@ in one run:
 
 Usage::
 
-    .venv/bin/python scripts/bench_capability.py                     # 2.5 cm × 200, 2 threads
-    .venv/bin/python scripts/bench_capability.py --resolution 0.05 --workers 1
+    .venv/bin/python scripts/bench_capability.py                     # 2.5 cm × 200, in process
+    .venv/bin/python scripts/bench_capability.py --resolution 0.05 --workers 2  # LocalCluster
+
+In this process (``--workers 1``, the default) the exact solver splits each batch over every
+core, so "threads" below is the machine's core count; with ``--workers N`` the chunks run on a
+LocalCluster of N single-thread workers, started before the clock.
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ import pinocchio as pin
 
 from arm_ik import load_arm
 from arm_ik.capability import MapSpec, build_map
+from arm_ik.cluster import ClusterSpec, Executor
 
 FK_CALLS = 20_000
 GOAL_SECONDS = 60.0
@@ -61,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--model", default="human-left")
     p.add_argument("--resolution", type=float, default=0.025)
     p.add_argument("--orientations", type=int, default=200)
-    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--workers", type=int, default=1)
     p.add_argument("--repeat", type=int, default=5, help="runs of the FK unit (best kept)")
     p.add_argument("--out", default=None, help="keep the map here (default: a temporary dir)")
     args = p.parse_args(argv)
@@ -70,23 +75,26 @@ def main(argv: list[str] | None = None) -> int:
     qs = arm.random_q(1000, np.random.default_rng(0))
     fk_before = fk_call_time(arm.model, arm.data, qs, args.repeat)
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="bench_capmap_"))
+    executor = Executor.open(ClusterSpec(workers=args.workers))  # started before the clock
+    threads = args.workers if args.workers > 1 else (os.cpu_count() or 1)
     load_before = os.getloadavg()[0]
     try:
         start, cpu_start = time.perf_counter(), time.process_time()
-        s = build_map(arm, spec, out, workers=args.workers, overwrite=True, progress=False)
+        s = build_map(arm, spec, out, cluster=executor, overwrite=True, progress=False)
         wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     finally:
+        executor.close()
         if args.out is None:
             shutil.rmtree(out, ignore_errors=True)
     fk_after = fk_call_time(arm.model, arm.data, qs, args.repeat)
     fk = min(fk_before, fk_after)
-    per_core = wall * args.workers / s.cells  # core-seconds per cell, everything included
+    per_core = wall * threads / s.cells  # core-seconds per cell, everything included
     per_thread = s.compute_seconds / s.cells  # thread-seconds in the chunks (I/O excluded)
     solved = s.compute_seconds / max(s.cells_solved, 1)
     print(f"{s.line()}")
     print(f"unit: one pin.framesForwardKinematics call from Python on {arm.name}: "
           f"{fk * 1e6:.3f} µs (best of {args.repeat}, before and after the map)")  # fmt: skip
-    print(f"map: {wall:.1f} s wall on {args.workers} thread(s), {s.cells:,} cells "
+    print(f"map: {wall:.1f} s wall on {threads} thread(s), {s.cells:,} cells "
           f"({s.cells_solved:,} solved), {s.cells / wall:,.0f} cells/s; load average "
           f"{load_before:.2f} before, {os.getloadavg()[0]:.2f} after (2 cores)")  # fmt: skip
     print(f"cost per cell, CPU time of this process (threads summed, robust to other load): "
@@ -98,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"cost per cell inside the chunks (thread-seconds): {per_thread * 1e6:.3f} µs = "
           f"{per_thread / fk:.2f} FK calls; per solved cell {solved * 1e6:.3f} µs = "
           f"{solved / fk:.2f} FK calls")  # fmt: skip
-    io = max(wall * args.workers - s.compute_seconds, 0.0)
+    io = max(wall * threads - s.compute_seconds, 0.0)
     print(f"where the time goes: exact solver {s.solver_seconds:.1f} s "
           f"({100 * s.solver_seconds / s.compute_seconds:.1f} % of the chunks), the rest of the "
           f"chunks {s.compute_seconds - s.solver_seconds:.1f} s, outside the chunks (setup, "

@@ -21,6 +21,7 @@ import numpy as np
 from arm_ik import load_arm
 from arm_ik.capability import MapSpec, build_map, load, plan_map
 from arm_ik.capability import validate as v
+from arm_ik.cluster import ClusterSpec
 
 
 def _diagnosis(d: v.Diagnosis) -> dict[str, object]:
@@ -51,7 +52,9 @@ def main(argv: list[str] | None = None) -> int:
     arm = load_arm(args.model)
     out = Path(args.out)
     spec = MapSpec(model=args.model, resolution=args.resolution, orientations=args.orientations)
-    summary = build_map(arm, spec, out, workers=args.workers, overwrite=args.overwrite)
+    summary = build_map(
+        arm, spec, out, cluster=ClusterSpec(workers=args.workers), overwrite=args.overwrite
+    )
     print(summary.line(), flush=True)
     ds = load(out)
     report: dict[str, object] = {"map": summary.as_dict()}
@@ -99,7 +102,12 @@ def main(argv: list[str] | None = None) -> int:
         cmp = v.compare_sampled_maps(arm, cspec, budget=args.budget)
         ds_c = ds
         if cspec != spec:  # the diagnoses need the compared map's cells
-            build_map(arm, cspec, out.with_name(out.name + "_compare"), workers=args.workers)
+            build_map(
+                arm,
+                cspec,
+                out.with_name(out.name + "_compare"),
+                cluster=ClusterSpec(workers=args.workers),
+            )
             ds_c = load(out.with_name(out.name + "_compare"))
         report["sampled"] = {
             "spec": cspec.as_dict(), "truly_reachable": cmp.truly_reachable,
