@@ -23,10 +23,10 @@ xarray, zarr and dask are imported only when a map is written or read.
 
 from arm_ik.capability.compute import ChunkResult, MapPlan, compute_chunk, plan_map
 from arm_ik.capability.grid import VoxelGrid
+from arm_ik.capability.layout import cell_pose, load
 from arm_ik.capability.orientations import OrientationSet
 from arm_ik.capability.run import MapJob, MapSummary, build_map, build_maps
 from arm_ik.capability.spec import CapabilityMapError, MapSpec
-from arm_ik.capability.store import cell_pose, load
 
 __all__ = [
     "CapabilityMapError",

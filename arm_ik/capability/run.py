@@ -26,8 +26,9 @@ from typing import Any
 
 from arm_ik.analytic import srs_geometry
 from arm_ik.capability.compute import MapPlan, plan_map
+from arm_ik.capability.resources import ResourceEstimate, estimate_resources
 from arm_ik.capability.spec import CapabilityMapError, MapSpec
-from arm_ik.capability.store import MapStore, ResourceEstimate, estimate_resources
+from arm_ik.capability.store import MapStore
 from arm_ik.capability.tasks import ChunkTask, map_chunk
 from arm_ik.cluster import IN_PROCESS, ClusterSpec, Executor, arm_ref, open_executor
 from arm_ik.cluster.arm import WORKER_ARMS

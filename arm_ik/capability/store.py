@@ -1,5 +1,6 @@
-"""Reading and writing capability maps: a Zarr store through xarray, chunk records, resume.
+"""Writing capability maps: the output directory, a Zarr store, chunk records, resume.
 
+The map's layout as a Dataset, and reading it back, are :mod:`arm_ik.capability.layout`.
 An output directory holds:
 
 * ``capmap.zarr``: the map, an xarray ``Dataset`` in Zarr (format 3), dims
@@ -26,14 +27,10 @@ written.
 
 from __future__ import annotations
 
-import datetime
 import hashlib
-import importlib.metadata
 import json
-import platform
 import shutil
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING, Any
@@ -41,101 +38,26 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from arm_ik.analytic import srs_geometry
 from arm_ik.capability.compute import (
-    BATCH_POSES,
     COUNTS,
     VARIABLES,
     ChunkResult,
     MapPlan,
-    chunk_edge,
 )
-from arm_ik.capability.grid import VoxelGrid
-from arm_ik.capability.orientations import quaternion_to_matrix
-from arm_ik.capability.spec import CapabilityMapError, MapSpec
-from arm_ik.exceptions import InvalidInputError, NotSRSError
+from arm_ik.capability.layout import MAP_NAME, versions, zarr_chunks
+from arm_ik.capability.layout import template as dataset_template
+from arm_ik.capability.spec import CapabilityMapError
 from arm_ik.model import Arm
 from arm_ik.sweep import integrity
 
 if TYPE_CHECKING:
-    import xarray as xr
+    pass
 
-MAP_NAME = "capmap.zarr"
 META_NAME = "capmap.json"
 CHUNKS_DIR = "capmap_chunks"
 SUMMARY_NAME = "capmap_summary"
 FORMAT = 1
 """Version of the layout; part of the fingerprint, so a change of layout never resumes."""
-CELL_WORKING_BYTES = 64
-"""Working memory per cell of a chunk in flight [bytes] (its arrays and reach tests)."""
-BATCH_WORKING_BYTES = 1536
-"""Peak working memory per pose of one :func:`swivel_partition` batch [bytes]; measured with
-tracemalloc: 42 MB for a chunk of 102,400 human-left cells (88,600 solved, batches of 32,768),
-i.e. about 1,270 bytes per batch pose."""
-
-
-# --------------------------------------------------------------------------- resources
-
-
-@dataclass(frozen=True)
-class ResourceEstimate:
-    """What a map needs: memory while it is built, disk once written (upper bounds).
-
-    Attributes:
-        voxels: voxels of the grid.
-        cells: voxels × orientations.
-        memory: peak memory [bytes] (chunks in flight, batches, orientation set).
-        disk: uncompressed size of every variable [bytes] (Zarr compresses it).
-    """
-
-    voxels: int
-    cells: int
-    memory: float
-    disk: float
-
-    def describe(self) -> str:
-        """E.g. ``"117,649 voxels × 200 orientations = 23,529,800 cells"``."""
-        per = self.cells // max(self.voxels, 1)
-        return f"{self.voxels:,} voxels × {per:,} orientations = {self.cells:,} cells"
-
-
-def estimate_resources(arm: Arm, spec: MapSpec, *, workers: int = 1) -> ResourceEstimate:
-    """Memory and disk a map needs, from the grid and the counts alone (nothing is built).
-
-    Raises:
-        CapabilityMapError: the arm is not S-R-S.
-    """
-    try:
-        geom = srs_geometry(arm)
-    except NotSRSError as err:
-        raise CapabilityMapError(
-            f"capability maps need the exact S-R-S solver, and arm '{arm.name}' is not S-R-S "
-            f"({err})"
-        ) from None
-    grid = VoxelGrid.around(geom, spec.resolution)
-    m = spec.n_orientations
-    edge = min(spec.chunk_voxels or chunk_edge(m), grid.side)
-    chunk_cells = edge**3 * m
-    in_flight = 2 * workers + 1  # computing, queued and being written
-    memory = (in_flight * chunk_cells * CELL_WORKING_BYTES
-              + workers * min(chunk_cells, BATCH_POSES) * BATCH_WORKING_BYTES
-              + m * 8 * (4 + 9 + 3 + 6) + 3 * grid.side * 8)  # fmt: skip
-    k = int(spec.directions or 0)
-    disk = grid.n_voxels * (m * (1 + 4 + 1) + 13 + k) + m * 8 * 9
-    return ResourceEstimate(voxels=grid.n_voxels, cells=grid.n_voxels * m, memory=float(memory),
-                            disk=float(disk))  # fmt: skip
-
-
-def check_resources(estimate: ResourceEstimate, directory: str | Path, what: str) -> None:
-    """Refuse a map whose memory or disk estimate exceeds what this machine has.
-
-    Raises:
-        OutputError: naming the map, both estimates and what is available.
-    """
-    integrity.check_resources(f"{what} ({estimate.describe()})", memory=estimate.memory,
-                              disk=estimate.disk, directory=directory)  # fmt: skip
-
-
 # --------------------------------------------------------------------------- identity
 
 
@@ -165,17 +87,6 @@ def map_identity(arm: Arm, plan: MapPlan, extra: Mapping[str, Any] | None = None
     if extra is not None:
         identity["extra"] = json.loads(json.dumps(dict(extra)))
     return identity
-
-
-def versions() -> dict[str, str | None]:
-    """Versions of Python and of the packages that make a map."""
-    found: dict[str, str | None] = {"python": platform.python_version()}
-    for dist in ("arm-ik", "numpy", "pin", "numba", "xarray", "zarr", "dask"):
-        try:
-            found[dist] = importlib.metadata.version(dist)
-        except importlib.metadata.PackageNotFoundError:  # pragma: no cover
-            found[dist] = None
-    return found
 
 
 # --------------------------------------------------------------------------- the store
@@ -296,8 +207,8 @@ class MapStore:
         return "match" if set(self._names()) <= names else "damaged"
 
     def _create_store(self) -> None:
-        template = _template(self.arm, self.plan, self.fingerprint)
-        encoding = {str(n): {"chunks": _chunks(self.plan, str(n))} for n in template.data_vars}
+        template = dataset_template(self.arm, self.plan, self.fingerprint)
+        encoding = {str(n): {"chunks": zarr_chunks(self.plan, str(n))} for n in template.data_vars}
         try:
             template.to_zarr(self.path, mode="w", compute=False, encoding=encoding,
                              consolidated=False, zarr_format=3)  # fmt: skip
@@ -441,125 +352,6 @@ def write_chunk(out_dir: str | Path, plan: MapPlan, map_fingerprint: str, result
            "digest": _digest(result.arrays), "counts": result.counts,
            "seconds": result.seconds, "solver_seconds": result.solver_seconds}  # fmt: skip
     integrity.atomic_write_text(record_path(out_dir, result.index), json.dumps(rec) + "\n")
-
-
-def _chunks(plan: MapPlan, name: str) -> tuple[int, ...]:
-    b = plan.chunk_voxels
-    dims = VARIABLES[name][0]
-    last = {"orientation": len(plan.orientations), "direction": plan.orientations.n_directions}
-    return tuple(last.get(d, b) for d in dims)
-
-
-def _template(arm: Arm, plan: MapPlan, fingerprint: str) -> xr.Dataset:
-    """The map as a lazy Dataset (dask zeros): only its metadata and coordinates get written."""
-    import dask.array as da
-    import xarray as xr
-
-    grid, oset = plan.grid, plan.orientations
-    m = len(oset)
-    sizes = {"x": grid.side, "y": grid.side, "z": grid.side, "orientation": m,
-             "direction": oset.n_directions}  # fmt: skip
-    data_vars = {}
-    for name, (dims, dtype, description) in VARIABLES.items():
-        if "direction" in dims and oset.directions is None:
-            continue
-        shape = tuple(sizes[d] for d in dims)
-        data = da.zeros(shape, dtype=dtype, chunks=_chunks(plan, name))
-        var_attrs = {"description": description}
-        if "measure" in name:
-            var_attrs["units"] = "rad"
-        data_vars[name] = xr.Variable(dims, data, attrs=var_attrs)
-    coords: dict[str, Any] = {
-        "x": ("x", grid.axis(0), {"units": "m", "description": "voxel centre, root frame"}),
-        "y": ("y", grid.axis(1), {"units": "m", "description": "voxel centre, root frame"}),
-        "z": ("z", grid.axis(2), {"units": "m", "description": "voxel centre, root frame"}),
-        "orientation": ("orientation", np.arange(m, dtype=np.int64)),
-    }
-    quat_attrs = {"description": "hand orientation (x, y, z, w), w >= 0"}
-    approach_attrs = {"description": "approach axis in the root frame, R a"}
-    for k, c in enumerate("xyzw"):
-        coords[f"quat_{c}"] = ("orientation", oset.quaternions[:, k], quat_attrs)
-    for k, c in enumerate("xyz"):
-        coords[f"approach_{c}"] = ("orientation", oset.approach[:, k], approach_attrs)
-    if oset.directions is not None and oset.direction_index is not None:
-        coords["direction"] = ("direction", np.arange(oset.n_directions, dtype=np.int64))
-        for k, c in enumerate("xyz"):
-            coords[f"direction_{c}"] = ("direction", oset.directions[:, k])
-        coords["orientation_direction"] = ("orientation", oset.direction_index)
-        coords["orientation_roll"] = ("orientation", np.asarray(oset.roll), {"units": "rad"})
-    attrs: dict[str, Any] = {
-        "title": f"exact capability map of {arm.name}",
-        "model": arm.name, "model_source": str(arm.source), "root_frame": arm.root_frame,
-        "tip_frame": arm.tip_frame, "resolution_m": grid.resolution,
-        "orientation_set": plan.spec.describe(), "orientation_set_kind": oset.kind,
-        "n_orientations": m, "directions": plan.spec.directions or 0,
-        "rolls": plan.spec.rolls or 0, "approach_axis_in_tip": oset.axis.tolist(),
-        "shoulder_centre_m": grid.origin.tolist(), "reach_min_m": plan.reach_min,
-        "reach_max_m": plan.reach_max, "wrist_centre_in_tip_m": plan.wrist_offset.tolist(),
-        "tip_distance_range_m": [grid.r_min, grid.r_max],
-        "chunk_voxels": plan.chunk_voxels, "fingerprint": fingerprint,
-        "spec": json.dumps(plan.spec.as_dict()), "versions": versions(),
-        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "conventions": "cell target = voxel centre (x, y, z) with rotation of quat_*; poses "
-                       "are transform_tip_to_root; reachable = non-empty feasible swivel set "
-                       "of arm_ik.analytic.swivel_partition",
-        "complete": False,
-    }  # fmt: skip
-    return xr.Dataset(data_vars, coords=coords, attrs=attrs)
-
-
-# --------------------------------------------------------------------------- reading
-
-
-def load(path: str | Path, *, allow_incomplete: bool = False) -> xr.Dataset:
-    """Open a capability map lazily (xarray over Zarr).
-
-    Args:
-        path: the output directory or its ``capmap.zarr``.
-        allow_incomplete: open a map whose run has not finished (unwritten cells read as
-            unreachable, their ``swivel_measure`` as NaN).
-
-    Raises:
-        CapabilityMapError: no map there, or (unless ``allow_incomplete``) an unfinished one.
-    """
-    import xarray as xr
-
-    p = Path(path)
-    if (p / MAP_NAME).is_dir():
-        p = p / MAP_NAME
-    try:
-        ds = xr.open_zarr(p, consolidated=False, zarr_format=3)
-    except Exception as err:  # any failure to open: one message
-        raise CapabilityMapError(f"no readable capability map at {path} ({err})") from None
-    if "reachable" not in ds or "fingerprint" not in ds.attrs:
-        raise CapabilityMapError(f"{path} is a Zarr store but not a capability map")
-    for name in list(ds.coords):
-        ds[name].load()  # 1-D and small (quaternions, approach axes): keep them in memory
-    if not allow_incomplete and not ds.attrs.get("complete", False):
-        raise CapabilityMapError(
-            f"the capability map at {path} is incomplete (its run was interrupted); rerun the "
-            "same arm-ik capmap command to resume it, or pass allow_incomplete=True"
-        )
-    return ds
-
-
-def cell_pose(ds: xr.Dataset, ix: int, iy: int, iz: int, io: int) -> NDArray[np.float64]:
-    """The target ``transform_tip_to_root`` (4, 4) of cell ``(ix, iy, iz, io)`` of a map.
-
-    Exactly the pose the map was computed for: the voxel centre and the rotation of the
-    stored quaternion (:func:`~arm_ik.capability.orientations.quaternion_to_matrix`).
-    """
-    idx = {"x": ix, "y": iy, "z": iz, "orientation": io}
-    for dim, i in idx.items():
-        n = ds.sizes[dim]
-        if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= i < n:
-            raise InvalidInputError(f"i{dim[0]}" if dim != "orientation" else "io",
-                                    f"an index in 0..{n - 1}", repr(i))  # fmt: skip
-    quat = np.array([float(ds[f"quat_{c}"].values[io]) for c in "xyzw"])
-    pose = np.eye(4)
-    pose[:3, :3] = quaternion_to_matrix(quat[None])[0]
-    pose[:3, 3] = [float(ds[d].values[idx[d]]) for d in "xyz"]
-    return pose
 
 
 # --------------------------------------------------------------------------- private helpers

@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 from arm_ik.analytic import all_solutions, swivel_partition
 from arm_ik.capability.compute import MapPlan, compute_chunk, plan_map
+from arm_ik.capability.layout import cell_pose
 from arm_ik.capability.orientations import (
     OrientationSet,
     covering_bound,
@@ -39,7 +40,6 @@ from arm_ik.capability.orientations import (
     uniform_quaternions,
 )
 from arm_ik.capability.spec import MapSpec
-from arm_ik.capability.store import cell_pose
 from arm_ik.exceptions import InvalidInputError
 from arm_ik.model import Arm
 from arm_ik.solve import solve
