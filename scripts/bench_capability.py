@@ -61,6 +61,14 @@ def fk_call_time(model: pin.Model, data: pin.Data, qs: np.ndarray, repeat: int) 
     return best / (FK_CALLS // len(qs) * len(qs))
 
 
+def cpu_time(executor: Executor) -> float:
+    """CPU seconds used so far by this process and, on a cluster, by every worker process."""
+    total = time.process_time()
+    if not executor.in_process:
+        total += sum(executor.client.run(time.process_time).values())
+    return total
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--model", default="human-left")
@@ -79,9 +87,9 @@ def main(argv: list[str] | None = None) -> int:
     threads = args.workers if args.workers > 1 else (os.cpu_count() or 1)
     load_before = os.getloadavg()[0]
     try:
-        start, cpu_start = time.perf_counter(), time.process_time()
+        start, cpu_start = time.perf_counter(), cpu_time(executor)
         s = build_map(arm, spec, out, cluster=executor, overwrite=True, progress=False)
-        wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+        wall, cpu = time.perf_counter() - start, cpu_time(executor) - cpu_start
     finally:
         executor.close()
         if args.out is None:
@@ -97,7 +105,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"map: {wall:.1f} s wall on {threads} thread(s), {s.cells:,} cells "
           f"({s.cells_solved:,} solved), {s.cells / wall:,.0f} cells/s; load average "
           f"{load_before:.2f} before, {os.getloadavg()[0]:.2f} after (2 cores)")  # fmt: skip
-    print(f"cost per cell, CPU time of this process (threads summed, robust to other load): "
+    print(f"cost per cell, CPU time of this process and its workers (threads summed, robust to "
+          f"other load): "
           f"{cpu / s.cells * 1e6:.3f} µs = {cpu / s.cells / fk:.2f} FK calls; {cpu:.1f} CPU-s "
           f"in {wall:.1f} s wall")  # fmt: skip
     print(f"cost per cell, wall × threads (everything): {per_core * 1e6:.3f} µs = "
