@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from arm_ik.analytic import SwivelPartition, srs_geometry, swivel_partition
+from arm_ik.analytic import SRSGeometry, SwivelPartition, srs_geometry, swivel_partition
 from arm_ik.capability.grid import REACH_MARGIN, VoxelGrid
 from arm_ik.capability.orientations import (
     OrientationSet,
@@ -145,19 +145,28 @@ def chunk_edge(n_orientations: int) -> int:
     return max(1, math.floor((CHUNK_CELLS / n_orientations) ** (1.0 / 3.0) + 1e-9))
 
 
+def map_geometry(arm: Arm) -> SRSGeometry:
+    """The arm's S-R-S geometry, or why it cannot have a capability map.
+
+    Raises:
+        CapabilityMapError: the arm is not S-R-S (a capability map needs the exact solver).
+    """
+    try:
+        return srs_geometry(arm)
+    except NotSRSError as err:
+        raise CapabilityMapError(
+            f"capability maps need the exact S-R-S solver, and arm '{arm.name}' is not S-R-S "
+            f"({err})"
+        ) from None
+
+
 def plan_map(arm: Arm, spec: MapSpec) -> MapPlan:
     """Resolve ``spec`` on ``arm`` (its ``model`` field is not re-read: ``arm`` is used).
 
     Raises:
         CapabilityMapError: the arm is not S-R-S (a capability map needs the exact solver).
     """
-    try:
-        geom = srs_geometry(arm)
-    except NotSRSError as err:
-        raise CapabilityMapError(
-            f"capability maps need the exact S-R-S solver, and arm '{arm.name}' is not S-R-S "
-            f"({err})"
-        ) from None
+    geom = map_geometry(arm)
     grid = VoxelGrid.around(geom, spec.resolution)
     axis = approach_axis(arm)
     if spec.orientations is not None:

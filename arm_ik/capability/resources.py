@@ -9,11 +9,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from arm_ik.analytic import srs_geometry
-from arm_ik.capability.compute import BATCH_POSES, chunk_edge
+from arm_ik.capability.compute import BATCH_POSES, chunk_edge, map_geometry
 from arm_ik.capability.grid import VoxelGrid
-from arm_ik.capability.spec import CapabilityMapError, MapSpec
-from arm_ik.exceptions import NotSRSError
+from arm_ik.capability.spec import MapSpec
 from arm_ik.model import Arm
 
 CELL_WORKING_BYTES = 64
@@ -52,13 +50,7 @@ def estimate_resources(arm: Arm, spec: MapSpec, *, workers: int = 1) -> Resource
     Raises:
         CapabilityMapError: the arm is not S-R-S.
     """
-    try:
-        geom = srs_geometry(arm)
-    except NotSRSError as err:
-        raise CapabilityMapError(
-            f"capability maps need the exact S-R-S solver, and arm '{arm.name}' is not S-R-S "
-            f"({err})"
-        ) from None
+    geom = map_geometry(arm)
     grid = VoxelGrid.around(geom, spec.resolution)
     m = spec.n_orientations
     edge = min(spec.chunk_voxels or chunk_edge(m), grid.side)
