@@ -8,7 +8,10 @@ the hand path, and three solvers, each given the generating path's first configu
 * ``dls``: ``solve(method="dls")`` frame by frame, tuned preset, seeded with the previous
   frame's answer (frame 0: ``q0``), ``time_budget=inf`` and ``--restarts`` restarts so that the
   result does not depend on the machine's speed;
-* ``analytic-seed``: ``solve(method="analytic", policy="seed")`` frame by frame, seeded likewise.
+* ``analytic-seed``: ``solve(method="analytic", policy="seed")`` frame by frame, seeded likewise;
+* ``track@REF`` (with ``--against REF``): ``track`` as it was at git revision ``REF`` (its
+  ``arm_ik/trajectory`` loaded beside the current one, on the same exact solver), run on the
+  same paths in the same process, alternating with ``track``: a before/after side by side.
 
 Per solver: frames solved (the common success rule), the largest per-step joint jump (L∞, over
 every path), steps > 0.1 rad and > 0.5 rad, the paths meeting the issue's goals (every frame
@@ -21,14 +24,18 @@ Usage::
 
     .venv/bin/python scripts/bench_track.py                     # 200 paths × 200 frames × 3 arms
     .venv/bin/python scripts/bench_track.py --paths 20 --arms human-left --json out.json
+    .venv/bin/python scripts/bench_track.py --paths 50 --solvers track --against main
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import math
+import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -50,9 +57,8 @@ class Meter:
     TARGETS = (
         ("arm_ik.trajectory.tracker", "all_solutions"),
         ("arm_ik.trajectory.tracker", "swivel_partition"),
-        ("arm_ik.trajectory.candidates", "all_solutions"),
-        ("arm_ik.trajectory.search", "all_solutions"),
-        ("arm_ik.trajectory.refine", "all_solutions"),
+        ("arm_ik.trajectory.candidates", "evaluate"),  # evaluate_one calls it too
+        ("arm_ik.trajectory.refine", "evaluate"),
     )
 
     def __init__(self) -> None:
@@ -73,11 +79,32 @@ class Meter:
             n = int(np.asarray(poses).reshape(-1, 4, 4).shape[0])
             if name == "swivel_partition":
                 self.partitioned += n
+            elif name == "evaluate":  # (q (N, M, 8, 7), exists, valid)
+                self.evaluations += int(out[1].shape[0] * out[1].shape[1])
             else:
                 self.evaluations += int(np.asarray(out.swivel).size)
             return out
 
         return timed
+
+
+def load_reference(ref: str) -> Callable[..., Any]:
+    """``track`` of git revision ``ref``: its ``arm_ik/trajectory`` as a package of its own."""
+    root = Path(__file__).resolve().parents[1]
+    names = subprocess.run(["git", "-C", str(root), "ls-tree", "--name-only", ref,
+                            "arm_ik/trajectory/"], check=True, capture_output=True,
+                           text=True).stdout.split()  # fmt: skip
+    package = "_track_" + "".join(c if c.isalnum() else "_" for c in ref)
+    where = Path(tempfile.mkdtemp(prefix="bench_track_"))
+    (where / package).mkdir()
+    for name in names:
+        text = subprocess.run(["git", "-C", str(root), "show", f"{ref}:{name}"], check=True,
+                              capture_output=True, text=True).stdout  # fmt: skip
+        text = text.replace("arm_ik.trajectory", package)
+        (where / package / Path(name).name).write_text(text)
+    sys.path.insert(0, str(where))
+    module = importlib.import_module(package)
+    return module.track  # type: ignore[no-any-return]
 
 
 def sequential(arm: arm_ik.Arm, poses: np.ndarray, q0: np.ndarray, method: str,
@@ -125,11 +152,17 @@ def score(q: np.ndarray, ok: np.ndarray, gen_step: float, elapsed: float) -> dic
 def run_arm(name: str, args: argparse.Namespace, meter: Meter) -> dict[str, Any]:
     arm = arm_ik.load_arm(name)
     solvers = [s for s in ("track", "dls", "analytic-seed") if s in args.solvers]
+    reference = f"track@{args.against}" if args.against else None
+    if reference:
+        solvers.insert(1, reference)
     rows: dict[str, list[dict[str, Any]]] = {s: [] for s in solvers}
     gen_steps = []
     work = {"time": 0.0, "calls": 0, "evaluations": 0, "partitioned": 0, "wall": 0.0}
     dls_options = {"time_budget": math.inf, "restarts": args.restarts}
-    arm_ik.track(arm, random_joint_path(arm, 8, np.random.default_rng(10**6)).poses)  # warm-up
+    warm = random_joint_path(arm, 8, np.random.default_rng(10**6)).poses
+    arm_ik.track(arm, warm)  # warm-up
+    if reference:
+        args.reference_track(arm, warm)
     for seed in range(args.paths):
         path = random_joint_path(arm, args.frames, np.random.default_rng(seed))
         q0 = path.q[0]
@@ -143,6 +176,11 @@ def run_arm(name: str, args: argparse.Namespace, meter: Meter) -> dict[str, Any]
             for k, v0 in zip(("time", "calls", "evaluations", "partitioned"), before, strict=True):
                 work[k] += getattr(meter, k) - v0
             rows["track"].append(score(res.q, res.success, path.max_step, elapsed))
+        if reference:
+            start = time.perf_counter()
+            ref = args.reference_track(arm, path.poses, q0=q0)
+            elapsed = time.perf_counter() - start
+            rows[reference].append(score(ref.q, ref.success, path.max_step, elapsed))
         for solver, method in (("dls", "dls"), ("analytic-seed", "analytic")):
             if solver in rows:
                 opts = dls_options if method == "dls" else {"policy": "seed"}
@@ -164,6 +202,9 @@ def run_arm(name: str, args: argparse.Namespace, meter: Meter) -> dict[str, Any]
             "time_outside_us": 1e6 * (work["wall"] - work["time"]) / frames,
             "failing_paths": [i for i, r in enumerate(rows["track"]) if not r["goal"]],
         }
+    if reference:
+        out[reference]["failing_paths"] = [i for i, r in enumerate(rows[reference])
+                                           if not r["goal"]]  # fmt: skip
     return out
 
 
@@ -174,8 +215,8 @@ def print_arm(name: str, out: dict[str, Any]) -> None:
     print("| solver | frames solved | max jump [rad] | jumps > 0.1 rad | jumps > 0.5 rad | "
           "paths within 1.5× | paths meeting all goals | time / frame [µs] |")  # fmt: skip
     print("|---|---:|---:|---:|---:|---:|---:|---:|")
-    for solver in ("track", "dls", "analytic-seed"):
-        if solver in out:
+    for solver in [k for k in out if k not in ("generating",)]:
+        if "paths" in out[solver]:
             s = out[solver]
             n = s["paths"]
             print(f"| {solver} | {100 * s['solved']:.2f} % | {s['max_jump']:.4g} | "
@@ -188,6 +229,8 @@ def print_arm(name: str, out: dict[str, Any]) -> None:
               f"{t['solver_calls_per_frame']:.1f} calls; {t['time_in_exact_solver_us']:.0f} µs "
               f"inside the exact solver, {t['time_outside_us']:.0f} µs outside it, per frame; "
               f"paths missing a goal: {t['failing_paths']}")  # fmt: skip
+    for solver in [k for k in out if k.startswith("track@")]:
+        print(f"{solver}: paths missing a goal: {out[solver]['failing_paths']}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -199,8 +242,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--restarts", type=int, default=50, help="DLS restarts per frame")
     parser.add_argument("--json", type=Path, default=None, help="write the summary here")
     parser.add_argument("--progress", action="store_true")
+    parser.add_argument("--against", default=None, metavar="REF",
+                        help="also run track as at git revision REF, side by side")  # fmt: skip
     args = parser.parse_args(argv)
     args.solvers = args.solvers.split(",")
+    args.reference_track = load_reference(args.against) if args.against else None
     meter = Meter()
     print(f"bench_track: {args.paths} paths × {args.frames} frames per arm; numpy "
           f"{np.__version__}, arm-ik {arm_ik.__version__}")  # fmt: skip

@@ -26,12 +26,34 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from arm_ik.analytic import N_BRANCHES, SwivelPartition, all_solutions, srs_geometry
+from arm_ik.analytic import N_BRANCHES, SwivelPartition, compiled, srs_geometry
 from arm_ik.model import Arm
 from arm_ik.numeric import TWO_PI, wrap
 
 FIT_SWIVELS = (0.0, 2.0 * math.pi / 3.0, -2.0 * math.pi / 3.0)
 """Swivels [rad] at which the alignment sinusoids of :func:`singular_samples` are fitted."""
+
+
+def evaluate(
+    arm: Arm, poses: NDArray[np.float64], swivels: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
+    """The 8 branches of poses (N, 4, 4) at swivels (N, M): ``(q (N, M, 8, 7), exists, valid)``.
+
+    :func:`arm_ik.analytic.all_solutions` without its checks, through the compiled kernels
+    (:func:`arm_ik.analytic.compiled.branches`): the tracker's poses are validated once and
+    already in the root frame, and it calls this thousands of times per path.
+    """
+    # The kernels are compiled for writeable C arrays: a read-only view would compile anew.
+    return compiled.branches(arm, np.require(poses, np.float64, ("C", "W")),
+                             np.require(swivels, np.float64, ("C", "W")))  # fmt: skip
+
+
+def evaluate_one(
+    arm: Arm, pose: NDArray[np.float64], swivels: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
+    """:func:`evaluate` of one pose (4, 4) at swivels (M,): ``(q (M, 8, 7), exists, valid)``."""
+    q, exists, valid = evaluate(arm, pose[None], swivels[None])
+    return q[0], exists[0], valid[0]
 
 
 @dataclass(frozen=True)
@@ -214,9 +236,9 @@ def singular_samples(arm: Arm, poses: NDArray[np.float64]) -> NDArray[np.float64
         Shape (T, 8): NaN where the elbow branch does not exist.
     """
     base = np.array(FIT_SWIVELS)
-    sol = all_solutions(arm, poses, np.broadcast_to(base, (poses.shape[0], base.size)))
-    q = sol.q[:, :, [0, 4], :]  # one branch per elbow sign: R_s and R_w do not depend on s, w
-    exists = sol.exists[:, :, [0, 4]].all(axis=1)  # (T, 2)
+    q_all, exists_all, _ = evaluate(arm, poses, np.broadcast_to(base, (poses.shape[0], base.size)))
+    q = q_all[:, :, [0, 4], :]  # one branch per elbow sign: R_s and R_w do not depend on s, w
+    exists = exists_all[:, :, [0, 4]].all(axis=1)  # (T, 2)
     fit = np.linalg.inv(np.stack([np.ones(3), np.cos(base), np.sin(base)], axis=1))
     out = []
     for f in alignment(arm, q):  # (T, 3, 2)

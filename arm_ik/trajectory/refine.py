@@ -25,9 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from arm_ik.analytic import all_solutions
 from arm_ik.model import Arm
-from arm_ik.trajectory.candidates import Components
+from arm_ik.trajectory.candidates import Components, evaluate
 from arm_ik.trajectory.search import FD_STEP, MAX_TURN, Route, Scorer
 
 POLISH_ITERATIONS = 30
@@ -101,8 +100,8 @@ def _boxes(
 
 
 def _at(p: Problem, phi: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    sol = all_solutions(p.arm, p.poses, phi)
-    return sol.q, sol.valid
+    q, _, valid = evaluate(p.arm, p.poses, phi[:, None])
+    return q[:, 0], valid[:, 0]
 
 
 def _steps(q: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -125,8 +124,8 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
     mu = 1e-3
     for _ in range(iterations):
         h = np.where(phi + FD_STEP <= hi, FD_STEP, -FD_STEP)
-        sol = all_solutions(p.arm, p.poses, np.stack([phi, phi + h], axis=1))
-        q, q_h = sol.q[rows, 0, b], sol.q[rows, 1, b]
+        q_fd, _, _ = evaluate(p.arm, p.poses, np.stack([phi, phi + h], axis=1))
+        q, q_h = q_fd[rows, 0, b], q_fd[rows, 1, b]
         g = (q_h - q) / h[:, None]
         res = p.residual(b, phi, q)
         dres = (p.residual(b, phi + h, q_h) - res) / h
@@ -221,7 +220,7 @@ def local(p: Problem, route: Route) -> Route:
             if f.size == 0:
                 continue
             cand = phi[f, None] + radius * offsets
-            sol = all_solutions(p.arm, p.poses[f], cand)
+            sol_q, _, sol_valid = evaluate(p.arm, p.poses[f], cand)
             prev = np.where((f > 0)[:, None], q[np.maximum(f - 1, 0)],
                             q[f] if p.q_prev is None else p.q_prev)  # fmt: skip
             nxt = q[np.minimum(f + 1, n - 1)]
@@ -236,14 +235,14 @@ def local(p: Problem, route: Route) -> Route:
                 return np.asarray(d1 * mask_prev[ff].reshape((ff.size, *ones))
                                   + d2 * mask[ff].reshape((ff.size, *ones)))  # fmt: skip
 
-            c = cost_of(sol.q)  # (F, 4, 8)
+            c = cost_of(sol_q)  # (F, 4, 8)
             if p.scorer.ctx.name != "smooth":
                 fr = np.broadcast_to(f[:, None, None], c.shape)
                 br = np.broadcast_to(np.arange(8), c.shape)
                 ph = np.broadcast_to(cand[:, :, None], c.shape)
                 c = c + p.scorer.objective(p.frames[fr.ravel()], br.ravel(), ph.ravel(),
-                                           sol.q.reshape(-1, 7)).reshape(c.shape)  # fmt: skip
-            c[~sol.valid] = np.inf
+                                           sol_q.reshape(-1, 7)).reshape(c.shape)  # fmt: skip
+            c[~sol_valid] = np.inf
             cur = cost_of(q[f]) + p.scorer.objective(p.frames[f], b[f], phi[f], q[f])
             flat = c.reshape(f.size, -1)
             k = np.argmin(flat, axis=1)
@@ -251,6 +250,6 @@ def local(p: Problem, route: Route) -> Route:
             ki, kb = np.divmod(k[better], 8)
             fb = f[better]
             phi[fb], b[fb] = cand[better, ki], kb
-            q[fb] = sol.q[better, ki, kb]
+            q[fb] = sol_q[better, ki, kb]
         radius /= 2.0
     return Route(phi, b, q)

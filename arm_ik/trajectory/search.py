@@ -29,13 +29,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from arm_ik.analytic import all_solutions
 from arm_ik.model import Arm
 from arm_ik.numeric import TWO_PI, wrap
 from arm_ik.trajectory import objectives
+from arm_ik.trajectory.candidates import evaluate_one
 from arm_ik.trajectory.objectives import Context
 
-BIN_WIDTH = math.radians(10.0)
+BIN_WIDTH = math.radians(3.0)
 """Width [rad] of the swivel bins of the search (one state per branch and bin)."""
 SHEET_WIDTH = 0.5
 """Width [rad] of the bins of the first angle of each spherical joint (joints 1 and 5) that
@@ -47,8 +47,15 @@ FD_STEP = 1e-6
 """Forward-difference step [rad] of ``∂q/∂φ``."""
 MAX_TURN = 0.3
 """Largest swivel change [rad] of one continuation step."""
+SPREAD = (-0.05, 0.05)
+"""Swivel offsets [rad] of the spread continuations around each Gauss–Newton move."""
 CONTINUED_BRANCHES = 2
 """Branches per state whose Gauss–Newton continuation is evaluated."""
+STEEP_STEP = 0.1
+"""Step [rad] at which the quartic term of a step's cost equals its square: the cost
+``s² + s⁴/STEEP_STEP²`` of an L∞ step ``s`` makes a few large steps dearer than many small ones
+(the continuity goal is on the largest step), while a path of small steps still costs its
+squared motion."""
 RECONFIGURE_PENALTY = 100.0
 """Cost [rad²] added to a step whose L∞ norm exceeds the continuity threshold, so the search
 minimises the number of reconfigurations before the joint motion."""
@@ -70,6 +77,7 @@ class StepCost:
         """Cost of joint steps ``diff`` (..., 7) [rad²]."""
         linf = np.abs(diff).max(axis=-1)
         base = linf**2 if self.weights is None else (self.weights * diff**2).sum(axis=-1)
+        base = base + (linf / STEEP_STEP) ** 4 * STEEP_STEP**2
         return np.asarray(base + RECONFIGURE_PENALTY * (linf > self.threshold))
 
 
@@ -83,14 +91,16 @@ class Route:
 
 
 @dataclass
-class _States:
+class States:
+    """The states of one frame: swivel, branch, configuration, least cost so far, predecessor."""
+
     phi: NDArray[np.float64]
     branch: NDArray[np.int64]
     q: NDArray[np.float64]
     cost: NDArray[np.float64]
     back: NDArray[np.int64]
 
-    def pruned(self, max_states: int) -> _States:
+    def pruned(self, max_states: int) -> States:
         """The cheapest state per (branch, swivel bin), at most ``max_states`` of them."""
         n_bins = math.ceil(TWO_PI / BIN_WIDTH)
         n_sheets = math.ceil(2.0 * TWO_PI / SHEET_WIDTH)  # angles lie within (−2π, 2π)
@@ -103,7 +113,7 @@ class _States:
         first[1:] = key[order][1:] != key[order][:-1]
         idx = order[first]
         idx = idx[np.argsort(self.cost[idx], kind="stable")][:max_states]
-        return _States(self.phi[idx], self.branch[idx], self.q[idx], self.cost[idx],
+        return States(self.phi[idx], self.branch[idx], self.q[idx], self.cost[idx],
                        self.back[idx])  # fmt: skip
 
 
@@ -128,12 +138,12 @@ class Scorer:
 def _start(
     scorer: Scorer, frame: int, phi: NDArray[np.float64], q: NDArray[np.float64],
     valid: NDArray[np.bool_], q_prev: NDArray[np.float64] | None,
-) -> _States:  # fmt: skip
+) -> States:  # fmt: skip
     j, b = np.nonzero(valid)
     qs = q[j, b]
     cost = np.zeros(j.size) if q_prev is None else scorer.step(qs - q_prev)
     cost = cost + scorer.objective(frame, b, phi[j], qs)
-    return _States(phi[j], b, qs, cost, np.full(j.size, -1))
+    return States(phi[j], b, qs, cost, np.full(j.size, -1))
 
 
 def _newton(
@@ -142,32 +152,33 @@ def _newton(
     phi: NDArray[np.float64],
     target: NDArray[np.float64],
     branches: int,
-) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64], NDArray[np.int64]]:
+) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64], NDArray[np.int64],
+           NDArray[np.int64]]:  # fmt: skip
     """The 8 branches at swivels ``phi`` (M,), and Gauss–Newton moves towards ``target`` (M, 7).
 
     Returns:
-        ``(q (M, 8, 7), valid (M, 8), moved (P,), row (P,))``: for each swivel, the moves of its
-        ``branches`` best branches (least predicted joint change), ``row`` the swivel each
-        move came from.
+        ``(q (M, 8, 7), valid (M, 8), moved (P,), row (P,), branch (P,))``: for each swivel,
+        the moves of its ``branches`` best branches (least predicted joint change), ``row`` the
+        swivel each move came from and ``branch`` the branch it followed.
     """
     m = phi.size
-    sol = all_solutions(arm, pose[None], np.concatenate([phi, phi + FD_STEP])[None])
-    qa, qb = sol.q[0, :m], sol.q[0, m:]
+    q_all, exists, valid = evaluate_one(arm, pose, np.concatenate([phi, phi + FD_STEP]))
+    qa, qb = q_all[:m], q_all[m:]
     g = (qb - qa) / FD_STEP  # (M, 8, 7)
     r = qa - target[:, None, :]
     gg = (g * g).sum(axis=-1)
     delta = -(g * r).sum(axis=-1) / np.maximum(gg, 1e-300)
     delta = np.clip(np.where(gg > 0, delta, 0.0), -MAX_TURN, MAX_TURN)
     left = ((r + g * delta[..., None]) ** 2).sum(axis=-1)
-    left[~sol.exists[0, :m]] = np.inf
+    left[~exists[:m]] = np.inf
     best = np.argsort(left, axis=1)[:, :branches]  # (M, K)
     rows = np.arange(m)[:, None]
     keep = np.isfinite(left[rows, best])
     moved = (phi[:, None] + delta[rows, best])[keep]
-    return qa, sol.valid[0, :m], moved, np.broadcast_to(rows, best.shape)[keep]
+    return (qa, valid[:m], moved, np.broadcast_to(rows, best.shape)[keep], best[keep])
 
 
-def search(
+def sweep(
     arm: Arm,
     poses: NDArray[np.float64],
     samples: NDArray[np.float64],
@@ -177,10 +188,9 @@ def search(
     frames: NDArray[np.intp],
     q_prev: NDArray[np.float64] | None,
     *,
-    q_next: NDArray[np.float64] | None = None,
     max_states: int = MAX_STATES,
-) -> Route:
-    """The least-cost route through a run of reachable frames (see the module docstring).
+) -> list[States]:
+    """The DP through a run of reachable frames (see the module docstring): every frame's states.
 
     Args:
         arm: the arm.
@@ -192,26 +202,28 @@ def search(
         frames: the frames' indices in the whole path (for the objective), shape (n,).
         q_prev: the configuration before the first frame (``q0`` or the end of the previous
             run), or ``None``.
-        q_next: a configuration after the last frame the route must also join (the search run
-            backwards: ``q0``), or ``None``.
         max_states: states kept per frame.
     """
     n = poses.shape[0]
-    history: list[_States] = []
+    history: list[States] = []
     st = _start(scorer, int(frames[0]), samples[0], q_all[0], valid_all[0], q_prev)
     st = st.pruned(max_states)
     history.append(st)
     for t in range(1, n):
         frame = int(frames[t])
-        # Continuations: the held swivels, one Gauss–Newton move and a second one from there
-        # (near a singularity the first move is far from linear), every valid branch.
-        held_q, held_valid, moved, row = _newton(arm, poses[t], st.phi, st.q, CONTINUED_BRANCHES)
-        moved_q, moved_valid, moved2, row2 = _newton(arm, poses[t], moved, st.q[row], 1)
-        last = all_solutions(arm, poses[t][None], moved2[None])
-        phis = (st.phi, moved, moved2)
-        qs = (held_q, moved_q, last.q[0])
-        valids = (held_valid, moved_valid, last.valid[0])
-        preds = (np.arange(st.phi.size), row, row[row2])
+        # Continuations: the held swivels, one Gauss–Newton move for the two best branches, a
+        # second one from there (near a singularity the first is far from linear), and that
+        # swivel spread by ±SPREAD: so the states keep a band of swivels, not only the
+        # least-motion one, and a path heading into a joint limit has neighbours that do not.
+        held_q, held_valid, moved, row, _ = _newton(arm, poses[t], st.phi, st.q,
+                                                    CONTINUED_BRANCHES)  # fmt: skip
+        moved_q, moved_valid, moved2, row2, _ = _newton(arm, poses[t], moved, st.q[row], 1)
+        last_phi = np.concatenate([moved2 + s for s in (0.0, *SPREAD)])
+        last_q, _, last_valid = evaluate_one(arm, poses[t], last_phi)
+        phis = (st.phi, moved, last_phi)
+        qs = (held_q, moved_q, last_q)
+        valids = (held_valid, moved_valid, last_valid)
+        preds = (np.arange(st.phi.size), row, np.tile(row[row2], 1 + len(SPREAD)))
         parts = [(np.nonzero(v), ph, qq, pr)
                  for v, ph, qq, pr in zip(valids, phis, qs, preds, strict=True)]  # fmt: skip
         phi_c = np.concatenate([ph[i] for (i, _), ph, _, _ in parts])
@@ -229,46 +241,47 @@ def search(
         b_n = np.concatenate([b_c, b])
         q_n = np.concatenate([q_c, q_s])
         cost_n = np.concatenate([cost_c, cost_s]) + scorer.objective(frame, b_n, phi_n, q_n)
-        nxt = _States(wrap(phi_n), b_n, q_n, cost_n, np.concatenate([back_c, back_s]))
+        nxt = States(wrap(phi_n), b_n, q_n, cost_n, np.concatenate([back_c, back_s]))
         st = nxt.pruned(max_states)
         history.append(st)
-    final = st.cost if q_next is None else st.cost + scorer.step(st.q - q_next)
-    k = int(np.argmin(final))
+    return history
+
+
+def backtrack(history: list[States], k: int, stop: int = 0) -> Route:
+    """The route ending at state ``k`` of the last frame, back to frame ``stop`` of ``history``."""
+    n = len(history) - stop
     phi_out, b_out, q_out = np.empty(n), np.empty(n, dtype=np.int64), np.empty((n, 7))
-    for t in range(n - 1, -1, -1):
+    for t in range(len(history) - 1, stop - 1, -1):
         h = history[t]
-        phi_out[t], b_out[t], q_out[t] = h.phi[k], h.branch[k], h.q[k]
+        phi_out[t - stop], b_out[t - stop], q_out[t - stop] = h.phi[k], h.branch[k], h.q[k]
         k = int(h.back[k])
     return Route(phi_out, b_out, q_out)
 
 
-def merge(
-    scorer: Scorer,
-    routes: list[Route],
-    frames: NDArray[np.intp],
-    q_prev: NDArray[np.float64] | None,
-) -> Route:
-    """The least-cost path that may switch between ``routes`` at any frame (a DP over them).
+def meet(scorer: Scorer, forward: list[States], backward: list[States]) -> Route:
+    """The least-cost route joining a forward state of frame ``t`` to a backward one of ``t + 1``.
 
-    Each route is exact at every frame, so the result is too; it is at least as good as the
-    best route alone, and better where one route is right early and another late.
+    ``forward[t]`` holds the states of frame ``t`` with their least cost from the run's start,
+    ``backward[t]`` (a sweep of the reversed run, re-indexed to the frames) those with their
+    least cost to the run's end. The route may follow the forward DP up to any frame and the
+    backward one after it: a forward path heading into a dead end (a limit, or a joint at ±π,
+    that only a reconfiguration leaves) joins the backward path that came around it. The
+    forward DP alone (its cheapest end state) is one of the candidates.
     """
-    q = np.stack([r.q for r in routes], axis=1)  # (n, R, 7)
-    phi = np.stack([r.swivel for r in routes], axis=1)
-    br = np.stack([r.branch for r in routes], axis=1)
-    n, count = phi.shape
-    obj = scorer.objective(np.repeat(frames, count), br.ravel(), phi.ravel(),
-                           q.reshape(-1, 7)).reshape(n, count)  # fmt: skip
-    cost = obj[0] + (0.0 if q_prev is None else scorer.step(q[0] - q_prev))
-    back = np.zeros((n, count), dtype=np.int64)
-    for t in range(1, n):
-        total = cost[:, None] + scorer.step(q[t][None, :, :] - q[t - 1][:, None, :])
-        back[t] = np.argmin(total, axis=0)
-        cost = total[back[t], np.arange(count)] + obj[t]
-    k = int(np.argmin(cost))
-    pick = np.empty(n, dtype=np.int64)
-    for t in range(n - 1, -1, -1):
-        pick[t] = k
-        k = int(back[t, k])
-    rows = np.arange(n)
-    return Route(phi[rows, pick], br[rows, pick], q[rows, pick])
+    n = len(forward)
+    best, where = float(np.min(forward[-1].cost)), (n - 1, int(np.argmin(forward[-1].cost)), -1)
+    for t in range(n - 1):
+        f, g = forward[t], backward[t + 1]
+        total = f.cost[:, None] + scorer.step(f.q[:, None, :] - g.q[None, :, :]) + g.cost[None]
+        i, j = (int(x) for x in np.unravel_index(int(np.argmin(total)), total.shape))
+        if total[i, j] < best - 1e-12:
+            best, where = float(total[i, j]), (t, i, j)
+    t, i, j = where
+    head = backtrack(forward[: t + 1], i)
+    if j < 0:
+        return head
+    rev = backward[::-1]  # the backward sweep in its own (reversed) frame order
+    tail = backtrack(rev[: n - t - 1], j)
+    return Route(np.concatenate([head.swivel, tail.swivel[::-1]]),
+                 np.concatenate([head.branch, tail.branch[::-1]]),
+                 np.concatenate([head.q, tail.q[::-1]]))  # fmt: skip

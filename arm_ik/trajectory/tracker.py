@@ -41,7 +41,7 @@ from arm_ik.trajectory.candidates import components, feasible_samples, singular_
 from arm_ik.trajectory.objectives import DEFAULT_WEIGHT, OBJECTIVES
 from arm_ik.trajectory.refine import Problem, local, polish
 from arm_ik.trajectory.result import STATUS_RECONFIGURE, TrackResult
-from arm_ik.trajectory.search import MAX_STATES, Route, Scorer, StepCost, merge, search
+from arm_ik.trajectory.search import MAX_STATES, Route, Scorer, StepCost, backtrack, meet, sweep
 
 RECONFIGURE_STEP = 0.25
 """Default continuity threshold [rad]: a frame reached by a larger L∞ joint step is a
@@ -52,6 +52,8 @@ is pinned to start at ``q0`` exactly (``q0`` solves frame 0)."""
 SAMPLE_SPACING = math.radians(30.0)
 """Default largest spacing [rad] of the swivel samples inside a feasible piece."""
 STEP_NORMS = ("linf", "l2")
+REPAIRS = 4
+"""Backward sweeps at most per run of frames, each from the frame after a jump of the route."""
 
 
 def _positive(value: object, name: str, what: str) -> float:
@@ -232,20 +234,49 @@ def _best_route(
     arm: Arm, p: Problem, samples: NDArray[np.float64], q_all: NDArray[np.float64],
     valid: NDArray[np.bool_], max_states: int,
 ) -> Route:  # fmt: skip
-    """Search forwards and backwards, polish both routes, merge them, refine the result.
+    """Sweep forwards and backwards, join the two at their best meeting frame, refine.
 
-    The search is exact only on its candidates; near a spherical joint's singularity the
-    candidates that lead through it are easier to find from one side than from the other, so
-    both directions are searched (the backward search ends at ``q_prev``) and the final path
-    may follow one route early and the other late (:func:`~arm_ik.trajectory.search.merge`).
+    The DP is exact only on its candidates and keeps a band of states around the cheapest
+    ones; a forward path can head into a dead end it cannot see (a joint limit, or a joint at
+    ±π, that only a reconfiguration leaves) while a path around it lies outside the band. The
+    backward sweep sees that dead end from the other side, so the route may follow the forward
+    states up to any frame and the backward ones after it
+    (:func:`~arm_ik.trajectory.search.meet`).
     """
-    forward = search(arm, p.poses, samples, q_all, valid, p.scorer, p.frames, p.q_prev,
-                     max_states=max_states)  # fmt: skip
-    back = search(arm, p.poses[::-1], samples[::-1], q_all[::-1], valid[::-1], p.scorer,
-                  p.frames[::-1], None, q_next=p.q_prev, max_states=max_states)  # fmt: skip
-    backward = Route(back.swivel[::-1].copy(), back.branch[::-1].copy(), back.q[::-1].copy())
-    merged = merge(p.scorer, [polish(p, forward), polish(p, backward)], p.frames, p.q_prev)
-    return polish(p, local(p, merged))
+    forward = sweep(arm, p.poses, samples, q_all, valid, p.scorer, p.frames, p.q_prev,
+                    max_states=max_states)  # fmt: skip
+    route = backtrack(forward, int(np.argmin(forward[-1].cost)))
+    for _ in range(REPAIRS):
+        steps = np.abs(np.diff(route.q, axis=0)).max(axis=1)
+        jumps = np.flatnonzero(steps > p.scorer.step.threshold)
+        if jumps.size == 0:
+            break
+        k = int(jumps[0])  # the first jump k -> k + 1: sweep back from frame k + 1 to the start
+        back = sweep(arm, p.poses[k::-1], samples[k::-1], q_all[k::-1], valid[k::-1], p.scorer,
+                     p.frames[k::-1], route.q[k + 1], max_states=max_states)  # fmt: skip
+        head = meet(p.scorer, forward[: k + 1], back[::-1])
+        if _route_cost(p, head, route.q[k + 1]) + 1e-12 < _route_cost(
+            p, _cut(route, k + 1), route.q[k + 1]
+        ):
+            route = Route(np.concatenate([head.swivel, route.swivel[k + 1 :]]),
+                          np.concatenate([head.branch, route.branch[k + 1 :]]),
+                          np.concatenate([head.q, route.q[k + 1 :]]))  # fmt: skip
+        else:
+            break
+    return polish(p, local(p, polish(p, route)))
+
+
+def _cut(route: Route, stop: int) -> Route:
+    return Route(route.swivel[:stop], route.branch[:stop], route.q[:stop])
+
+
+def _route_cost(p: Problem, route: Route, q_next: NDArray[np.float64]) -> float:
+    """Search cost of ``route`` from ``p.q_prev`` (if any) to ``q_next``."""
+    q = route.q
+    steps = [q[:1] - p.q_prev] if p.q_prev is not None else []
+    diff = np.concatenate([*steps, np.diff(q, axis=0), q_next[None] - q[-1:]])
+    obj = p.scorer.objective(p.frames[: q.shape[0]], route.branch, route.swivel, q)
+    return float(p.scorer.step(diff).sum() + obj.sum())
 
 
 def _total_cost(
