@@ -68,6 +68,25 @@ def test_follows_a_smooth_joint_path_exactly_and_continuously(arms: dict, name: 
         assert np.allclose(res.joint_step, steps) and res.joint_step.shape == (FRAMES - 1,)
 
 
+@pytest.mark.parametrize(
+    ("seed", "why"),
+    [(30, "the least-motion path heads into q5 = π: a band of swivels keeps one that does not"),
+     (47, "the least-motion path reaches q1 = −π, where only a 2π jump goes on"),
+     (23, "the wrist passes within 0.31° of its singularity (q6 = 0), branch labels swap")],
+)  # fmt: skip
+def test_paper_paths_that_once_jumped_are_followed_continuously(
+    arms: dict, seed: int, why: str
+) -> None:
+    # Random paper-arm paths of the benchmark (200 frames) on which the tracker of the first
+    # version jumped by 0.53, 2.54 and 0.89 rad (docs/trajectories.md).
+    arm = arms["paper"]
+    path = _path(arm, seed, 200)
+    res = track(arm, path.poses, q0=path.q[0])
+    assert res.success.all() and res.reconfigurations.size == 0, f"{seed=}: {why}"
+    assert res.max_step <= GOAL_RATIO * path.max_step, f"{seed=} {res.max_step=}: {why}"
+    assert res.position_error.max() < 1e-12 and res.orientation_error.max() < 1e-12
+
+
 def test_without_q0_the_start_is_free_and_still_continuous(arms: dict) -> None:
     arm = arms["human-left"]
     path = _path(arm, 102)

@@ -4,9 +4,11 @@ The tracker minimises, over the branch and swivel of every frame,
 
 .. math::
 
-    \sum_t \lVert q_{t+1} - q_t \rVert^2 + w \sum_t r_t^2 ,
+    \sum_t \left( \lVert q_{t+1} - q_t \rVert^2 + s_t^4 / s_0^2 \right) + w \sum_t r_t^2 ,
 
-where ``‖·‖`` is the step norm (L∞ by default) and ``r_t ≥ 0`` is the residual of the objective
+where ``‖·‖`` is the step norm (L∞ by default), ``s_t`` the L∞ step, ``s_0`` =
+:data:`~arm_ik.trajectory.search.STEEP_STEP` (the quartic term makes a few large steps dearer
+than many small ones), and ``r_t ≥ 0`` is the residual of the objective
 at frame ``t``, a function of that frame's configuration alone. Every candidate the tracker
 scores is an exact closed-form solution *valid within all joint limits* (inside the exact
 feasible set), so no objective can push a joint past a limit; an objective only chooses among

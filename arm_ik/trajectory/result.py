@@ -34,8 +34,9 @@ class TrackResult:
         joint_step: ``max_j |q[t + 1, j] − q[t, j]|`` [rad] (L∞, angles not wrapped),
             shape (T − 1,).
         threshold: the step [rad] above which a frame is a reconfiguration.
-        objective: the objective's name; cost: the minimised total (squared steps in the
-            step norm, plus the weighted squared residuals) [rad²].
+        objective: the objective's name; cost: the minimised total (per step its squared norm
+            plus ``s⁴/STEEP_STEP²`` of its L∞ norm ``s``, plus the weighted squared residuals)
+            [rad²].
         partition: the exact feasible swivel sets of every frame.
         solve_time: wall time of the whole call [s].
     """

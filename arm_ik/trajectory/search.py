@@ -9,16 +9,20 @@ swivels), at most ``max_states`` of them. The successors of frame ``t + 1`` are
 * **continuations** of every state: its swivel held, and its swivel moved by one Gauss–Newton
   step that cancels the joint motion the hand imposes (``Δφ = −g·r/|g|²`` with ``r`` the joint
   change at the held swivel and ``g = ∂q/∂φ``, by a forward difference), for its two best
-  branches — so a path can drift continuously in swivel, which a fixed grid would make
-  a staircase of jumps;
+  branches, a second such step from there, and that swivel spread by :data:`SPREAD` — so a
+  path can drift continuously in swivel, which a fixed grid would make a staircase of jumps,
+  and the states keep a band of swivels around the least-motion one (a least-motion path that
+  heads into a joint limit, or a joint at ±π, then has neighbours that do not);
 * **samples** of the feasible set of frame ``t + 1`` (every feasible piece, and the swivels
   nearest the spherical joints' singularities, :mod:`arm_ik.trajectory.candidates`), reached
   from the state that makes them cheapest — how a path changes piece, crosses a singularity
   (where two branches meet) or recovers after a feasible set closes.
 
-Every successor is scored by its step from its predecessor (the squared step norm, plus
-:data:`RECONFIGURE_PENALTY` when its L∞ step exceeds the continuity threshold) and the
-objective's weighted squared residual; each successor is valid within all joint limits.
+Every successor is scored by its step from its predecessor (the squared step norm plus
+``s⁴/STEEP_STEP²`` of its L∞ norm ``s``, plus :data:`RECONFIGURE_PENALTY` when ``s`` exceeds the
+continuity threshold) and the objective's weighted squared residual; each successor is valid
+within all joint limits. :func:`sweep` runs the DP, :func:`backtrack` reads a route out of it and
+:func:`meet` joins a forward sweep to a backward one at their best meeting frame.
 """
 
 from __future__ import annotations

@@ -8,10 +8,12 @@ and 8 closed-form branches. :func:`track` chooses one in three stages, all on th
    sampled, plus the swivels nearest the spherical joints' singularities.
 2. **Search** (:mod:`~arm_ik.trajectory.search`): dynamic programming over branch × swivel bin,
    frame by frame, with each state an exact in-limit configuration and each frame's successors
-   both the continuation of the previous states and the samples; cost = squared joint step
-   (L∞, or weighted L2) + the objective's weighted squared residual
-   (:mod:`~arm_ik.trajectory.objectives`), plus a penalty for every step beyond the continuity
-   threshold, so reconfigurations are avoided whenever a continuous path exists.
+   both the continuation of the previous states (a band of swivels) and the samples; cost =
+   squared joint step (L∞, or weighted L2) plus a quartic term in the L∞ step + the objective's
+   weighted squared residual (:mod:`~arm_ik.trajectory.objectives`), plus a penalty for every
+   step beyond the continuity threshold, so reconfigurations are avoided whenever the search
+   finds a continuous path; where the route still jumps, a backward sweep from the far side of
+   the jump may replace the route before it.
 3. **Refinement** (:mod:`~arm_ik.trajectory.refine`): Gauss–Newton on all swivels inside their
    feasible pieces, and a local search where a step stays large; each frame is finally the
    closed form at its chosen swivel and branch, exact to round-off.
@@ -282,7 +284,7 @@ def _route_cost(p: Problem, route: Route, q_next: NDArray[np.float64]) -> float:
 def _total_cost(
     scorer: Scorer, route: Route, reachable: NDArray[np.bool_], q_prev: NDArray[np.float64] | None
 ) -> float:
-    """Squared steps in the step norm (between solved neighbours) plus weighted residuals."""
+    """Step costs (between solved neighbours, no penalty) plus weighted residuals."""
     idx = np.flatnonzero(reachable)
     if idx.size == 0:
         return 0.0
