@@ -11,10 +11,12 @@ import sys
 from collections.abc import Sequence
 from types import ModuleType
 
-from arm_ik.cli import fk, sweep, track, urdf
+from arm_ik.cli import capmap, fk, sweep, track, urdf
 from arm_ik.exceptions import ArmIKError
 
-COMMANDS: dict[str, ModuleType] = {"urdf": urdf, "fk": fk, "sweep": sweep, "track": track}
+COMMANDS: dict[str, ModuleType] = {
+    "urdf": urdf, "fk": fk, "sweep": sweep, "track": track, "capmap": capmap,
+}  # fmt: skip
 """Command name → module."""
 
 

@@ -17,6 +17,15 @@ from arm_ik.plots.arm import (
     plot_paper_statuses,
     plot_reach_swivel,
 )
+from arm_ik.plots.capability import (
+    plot_capability,
+    plot_capability_3d,
+    plot_capability_slices,
+    plot_cells_found,
+    plot_orientation_sphere,
+    plot_reachability_histogram,
+    voxel_at,
+)
 from arm_ik.plots.sweep import (
     plot_error_cdfs,
     plot_reachability,
@@ -37,12 +46,18 @@ __all__ = [
     "STATUS_POINTS",
     "animate_track",
     "plot_arm_3d",
+    "plot_capability",
+    "plot_capability_3d",
+    "plot_capability_slices",
+    "plot_cells_found",
     "plot_error_cdfs",
     "plot_feasible_swivel",
     "plot_objective_swivels",
+    "plot_orientation_sphere",
     "plot_paper_statuses",
     "plot_reach_swivel",
     "plot_reachability",
+    "plot_reachability_histogram",
     "plot_step_comparison",
     "plot_sweep",
     "plot_times",
@@ -51,4 +66,5 @@ __all__ = [
     "plot_vs_distance",
     "reachability_fractions",
     "save",
+    "voxel_at",
 ]
