@@ -122,10 +122,14 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
     res = p.residual(b, phi, q)
     cost = p.total(q, res, mask)
     mu = 1e-3
-    for _ in range(iterations):
+    for it in range(iterations):
         h = np.where(phi + FD_STEP <= hi, FD_STEP, -FD_STEP)
-        q_fd, _, _ = evaluate(p.arm, p.poses, np.stack([phi, phi + h], axis=1))
-        q, q_h = q_fd[rows, 0, b], q_fd[rows, 1, b]
+        if it == 0:  # the route's q may come from an unwrapped swivel: evaluate it here once
+            q_fd, _, _ = evaluate(p.arm, p.poses, np.stack([phi, phi + h], axis=1))
+            q, q_h = q_fd[rows, 0, b], q_fd[rows, 1, b]
+        else:  # q is already the closed form at phi (the accepted step's, or the relabelled)
+            q_fd, _, _ = evaluate(p.arm, p.poses, (phi + h)[:, None])
+            q_h = q_fd[rows, 0, b]
         g = (q_h - q) / h[:, None]
         res = p.residual(b, phi, q)
         dres = (p.residual(b, phi + h, q_h) - res) / h
