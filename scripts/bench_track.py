@@ -14,7 +14,8 @@ the hand path, and three solvers, each given the generating path's first configu
   same paths in the same process, alternating with ``track``: a before/after side by side.
 
 Per solver: frames solved (the common success rule), the largest per-step joint jump (L∞, over
-every path), steps > 0.1 rad and > 0.5 rad, the paths meeting the issue's goals (every frame
+every path), the largest ratio of a path's largest step to its generating path's largest step,
+steps > 0.1 rad and > 0.5 rad, the paths meeting the issue's goals (every frame
 solved, no step larger than 1.5× the generating path's largest, no step > 0.1 rad) and the wall
 time per frame. For ``track`` it also counts the exact-solver work (poses × swivels evaluated
 by ``all_solutions`` and poses partitioned by ``swivel_partition``) and splits its time into
@@ -25,6 +26,7 @@ Usage::
     .venv/bin/python scripts/bench_track.py                     # 200 paths × 200 frames × 3 arms
     .venv/bin/python scripts/bench_track.py --paths 20 --arms human-left --json out.json
     .venv/bin/python scripts/bench_track.py --paths 50 --solvers track --against main
+    .venv/bin/python scripts/bench_track.py --solvers track --max-states 32
 """
 
 from __future__ import annotations
@@ -130,6 +132,7 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "frames": frames,
         "solved": sum(r["solved"] for r in rows) / frames,
         "max_jump": max(r["max_jump"] for r in rows),
+        "max_ratio": max(r["ratio"] for r in rows),
         **{f"jumps>{j}": sum(r[f"jumps>{j}"] for r in rows) for j in JUMPS},
         "paths_meeting_goals": sum(r["goal"] for r in rows),
         "paths_within_1.5x": sum(r["within"] for r in rows),
@@ -143,6 +146,7 @@ def score(q: np.ndarray, ok: np.ndarray, gen_step: float, elapsed: float) -> dic
     within = bool(steps.max() <= GOAL_RATIO * gen_step)
     return {
         "frames": int(q.shape[0]), "solved": int(ok.sum()), "max_jump": float(steps.max()),
+        "ratio": float(steps.max() / gen_step),
         **{f"jumps>{j}": int((steps > j).sum()) for j in JUMPS},
         "within": within, "goal": bool(ok.all() and within and (steps <= 0.1).all()),
         "time": elapsed,
@@ -159,8 +163,9 @@ def run_arm(name: str, args: argparse.Namespace, meter: Meter) -> dict[str, Any]
     gen_steps = []
     work = {"time": 0.0, "calls": 0, "evaluations": 0, "partitioned": 0, "wall": 0.0}
     dls_options = {"time_budget": math.inf, "restarts": args.restarts}
+    track_options = {} if args.max_states is None else {"max_states": args.max_states}
     warm = random_joint_path(arm, 8, np.random.default_rng(10**6)).poses
-    arm_ik.track(arm, warm)  # warm-up
+    arm_ik.track(arm, warm, **track_options)  # warm-up
     if reference:
         args.reference_track(arm, warm)
     for seed in range(args.paths):
@@ -170,7 +175,7 @@ def run_arm(name: str, args: argparse.Namespace, meter: Meter) -> dict[str, Any]
         if "track" in rows:
             before = (meter.time, meter.calls, meter.evaluations, meter.partitioned)
             start = time.perf_counter()
-            res = arm_ik.track(arm, path.poses, q0=q0)
+            res = arm_ik.track(arm, path.poses, q0=q0, **track_options)
             elapsed = time.perf_counter() - start
             work["wall"] += elapsed
             for k, v0 in zip(("time", "calls", "evaluations", "partitioned"), before, strict=True):
@@ -201,6 +206,7 @@ def run_arm(name: str, args: argparse.Namespace, meter: Meter) -> dict[str, Any]
             "time_in_exact_solver_us": 1e6 * work["time"] / frames,
             "time_outside_us": 1e6 * (work["wall"] - work["time"]) / frames,
             "failing_paths": [i for i, r in enumerate(rows["track"]) if not r["goal"]],
+            "failing_ratios": [r["ratio"] for r in rows["track"] if not r["goal"]],
         }
     if reference:
         out[reference]["failing_paths"] = [i for i, r in enumerate(rows[reference])
@@ -208,18 +214,25 @@ def run_arm(name: str, args: argparse.Namespace, meter: Meter) -> dict[str, Any]
     return out
 
 
+def _misses(seeds: list[int], ratios: list[float]) -> str:
+    return "[" + ", ".join(f"{i}: {r:.2f}" for i, r in zip(seeds, ratios, strict=True)) + "]"
+
+
 def print_arm(name: str, out: dict[str, Any]) -> None:
     gen = out["generating"]
     print(f"\n## {name}: generating paths' largest step: median {gen['max_step_median']:.4f} rad, "
           f"max {gen['max_step_max']:.4f} rad\n")  # fmt: skip
-    print("| solver | frames solved | max jump [rad] | jumps > 0.1 rad | jumps > 0.5 rad | "
-          "paths within 1.5× | paths meeting all goals | time / frame [µs] |")  # fmt: skip
-    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    print(
+        "| solver | frames solved | max jump [rad] | max step ratio | jumps > 0.1 rad | "
+        "jumps > 0.5 rad | paths within 1.5× | paths meeting all goals | time / frame [µs] |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for solver in [k for k in out if k not in ("generating",)]:
         if "paths" in out[solver]:
             s = out[solver]
             n = s["paths"]
             print(f"| {solver} | {100 * s['solved']:.2f} % | {s['max_jump']:.4g} | "
+                  f"{s['max_ratio']:.3g} | "
                   f"{s['jumps>0.1']} | {s['jumps>0.5']} | {s['paths_within_1.5x']}/{n} | "
                   f"{s['paths_meeting_goals']}/{n} | {s['time_per_frame_us']:.0f} |")  # fmt: skip
     if "track" in out:
@@ -228,7 +241,8 @@ def print_arm(name: str, out: dict[str, Any]) -> None:
               f"8 branches each) and {t['partitioned_per_frame']:.0f} partition per frame in "
               f"{t['solver_calls_per_frame']:.1f} calls; {t['time_in_exact_solver_us']:.0f} µs "
               f"inside the exact solver, {t['time_outside_us']:.0f} µs outside it, per frame; "
-              f"paths missing a goal: {t['failing_paths']}")  # fmt: skip
+              f"paths missing a goal (seed: max step ratio): "
+              f"{_misses(t['failing_paths'], t['failing_ratios'])}")  # fmt: skip
     for solver in [k for k in out if k.startswith("track@")]:
         print(f"{solver}: paths missing a goal: {out[solver]['failing_paths']}")
 
@@ -242,14 +256,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--restarts", type=int, default=50, help="DLS restarts per frame")
     parser.add_argument("--json", type=Path, default=None, help="write the summary here")
     parser.add_argument("--progress", action="store_true")
+    parser.add_argument("--max-states", type=int, default=None,
+                        help="track's max_states (default: its own default)")  # fmt: skip
     parser.add_argument("--against", default=None, metavar="REF",
                         help="also run track as at git revision REF, side by side")  # fmt: skip
     args = parser.parse_args(argv)
     args.solvers = args.solvers.split(",")
     args.reference_track = load_reference(args.against) if args.against else None
     meter = Meter()
+    states = "" if args.max_states is None else f"; track max_states={args.max_states}"
     print(f"bench_track: {args.paths} paths × {args.frames} frames per arm; numpy "
-          f"{np.__version__}, arm-ik {arm_ik.__version__}")  # fmt: skip
+          f"{np.__version__}, arm-ik {arm_ik.__version__}{states}")  # fmt: skip
     results = {}
     for name in args.arms.split(","):
         results[name] = run_arm(name, args, meter)
