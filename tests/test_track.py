@@ -78,7 +78,7 @@ def test_paper_paths_that_once_jumped_are_followed_continuously(
     arms: dict, seed: int, why: str
 ) -> None:
     # Random paper-arm paths of the benchmark (200 frames) on which the tracker of the first
-    # version jumped by 0.53, 2.54 and 0.89 rad (docs/trajectories.md).
+    # version jumped by 0.53, 2.54 and 0.89 rad (scripts/bench_track.py --against a2554e7).
     arm = arms["paper"]
     path = _path(arm, seed, 200)
     res = track(arm, path.poses, q0=path.q[0])
