@@ -12,7 +12,6 @@ the root's placement in the source model's world (other joints at their neutral 
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import functools
 import importlib.metadata
@@ -20,8 +19,6 @@ import math
 import numbers
 import os
 import sys
-import tempfile
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -29,6 +26,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from arm_ik.chain import N_JOINTS, captured_stderr, reduce_to_chain, urdfdom_message, world_link
 from arm_ik.dh import DHTable, real_array, rigid_transform
 from arm_ik.dh_file import load_dh
 from arm_ik.exceptions import (
@@ -41,7 +39,6 @@ from arm_ik.exceptions import (
 )
 from arm_ik.urdf import BASE_LINK, TOOL_LINK, urdf_from_dh
 
-N_JOINTS = 7
 LIMIT_TOLERANCE = 1e-10
 """Slack [rad] allowed on joint limits when checking a configuration."""
 FRAMES = ("root", "world")
@@ -49,8 +46,6 @@ FRAMES = ("root", "world")
 model's world frame."""
 AXIS_TOLERANCE = 1e-9
 """Largest accepted deviation of a joint axis' norm from 1."""
-
-_REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
 
 
 def models_dir() -> Path:
@@ -354,121 +349,6 @@ def _check_joints(arm: Arm) -> None:
                                  "unit vector (a zero axis, <axis xyz=\"0 0 0\"/>?)")  # fmt: skip
 
 
-def _frame_id(model: pin.Model, name: str, what: str = "frame") -> int:
-    if not isinstance(name, str) or not name:
-        raise InvalidInputError(what, "a frame name (str)", repr(name))
-    if not model.existFrame(name):
-        raise UnknownFrameError(name, [f.name for f in model.frames])
-    return int(model.getFrameId(name))
-
-
-def _default_tip(model: pin.Model) -> str:
-    parents = set(model.parents[1:])
-    leaves = [j for j in range(1, model.njoints) if j not in parents]
-    frame_parents = {f.parentFrame for f in model.frames}
-    frames = [
-        f.name
-        for i, f in enumerate(model.frames)
-        if f.parentJoint in leaves and f.type == pin.BODY and i not in frame_parents
-    ]
-    if len(frames) != 1:
-        raise ArmIKError(
-            f"cannot choose the tip frame: the model has {len(frames)} leaf body frames "
-            f"({', '.join(frames) or 'none'}); name one with tip=... (--tip on the command line)"
-        )
-    return frames[0]
-
-
-def _world_link(model: pin.Model) -> str:
-    """Name of the source model's world: its root link (a body frame fixed at the universe)."""
-    for f in list(model.frames)[1:]:
-        if f.parentJoint == 0 and f.type == pin.BODY and f.placement.isIdentity():
-            return str(f.name)
-    return "universe"
-
-
-def _reduce_to_chain(
-    model: pin.Model, root: str | None, tip: str | None
-) -> tuple[pin.Model, str, NDArray[np.float64]]:
-    """Reduce ``model`` to the joints between ``root`` and ``tip`` and re-root it at ``root``.
-
-    Returns:
-        ``(reduced model, tip name, transform_root_to_world)``; the last at the neutral
-        configuration of the other joints.
-    """
-    tip_name = tip if tip is not None else _default_tip(model)
-    tip_joint = model.frames[_frame_id(model, tip_name, "tip")].parentJoint
-    root_name = root if root is not None else "universe"
-    root_id = _frame_id(model, root_name, "root")
-    root_joint = model.frames[root_id].parentJoint
-
-    chain = []
-    j = tip_joint
-    while j != root_joint:
-        if j == 0:
-            raise ArmIKError(
-                f"root frame '{root_name}' is not an ancestor of tip frame '{tip_name}'"
-            )
-        chain.append(j)
-        j = model.parents[j]
-    chain.reverse()
-    described = [(model.names[j], model.joints[j].shortname()) for j in chain]
-    if len(chain) != N_JOINTS:
-        raise InvalidChainError(
-            f"the chain from '{root_name}' to '{tip_name}' has {len(chain)} joints, not 7",
-            described,
-        )
-    bad = [n for (n, t) in described if t not in _REVOLUTE]
-    if bad:
-        raise InvalidChainError(
-            f"joints {bad} are not bounded revolute joints (continuous joints are not supported)",
-            described,
-        )
-
-    locked = [j for j in range(1, model.njoints) if j not in chain]
-    reduced = pin.buildReducedModel(model, locked, pin.neutral(model)) if locked else model.copy()
-    data = reduced.createData()
-    pin.framesForwardKinematics(reduced, data, pin.neutral(reduced))
-    root_to_world = data.oMf[reduced.getFrameId(root_name)]
-    world_to_root = root_to_world.inverse()
-    # Re-root: express every placement attached to the universe in the root frame.
-    reduced.jointPlacements[1] = world_to_root * reduced.jointPlacements[1]
-    for f in list(reduced.frames)[1:]:  # frame 0 is the universe itself: it stays the identity
-        if f.parentJoint == 0:
-            f.placement = world_to_root * f.placement
-    return reduced, tip_name, np.array(root_to_world.homogeneous)
-
-
-@contextlib.contextmanager
-def _captured_fd2() -> Iterator[list[str]]:
-    """Collect what C/C++ code writes to file descriptor 2 (urdfdom prints its errors there)."""
-    lines: list[str] = []
-    sys.stderr.flush()
-    try:
-        saved = os.dup(2)
-    except OSError:  # no stderr at all: nothing to capture
-        yield lines
-        return
-    try:
-        with tempfile.TemporaryFile() as tmp:
-            os.dup2(tmp.fileno(), 2)
-            try:
-                yield lines
-            finally:
-                os.dup2(saved, 2)
-                tmp.seek(0)
-                lines.extend(tmp.read().decode(errors="replace").splitlines())
-    finally:
-        os.close(saved)
-
-
-def _urdfdom_message(lines: list[str]) -> str:
-    """The lines urdfdom printed, condensed: its messages without "at line N in file.cpp"."""
-    kept = [line.strip().removeprefix("Error:").strip() for line in lines
-            if line.strip() and not line.strip().startswith("at line ")]  # fmt: skip
-    return "; ".join(kept)
-
-
 def arm_from_urdf_text(
     urdf: str,
     *,
@@ -488,19 +368,19 @@ def arm_from_urdf_text(
         raise InvalidInputError("urdf", "URDF text (str)", type(urdf).__name__)
     if not isinstance(frame, str) or frame not in FRAMES:
         raise InvalidInputError("frame", f"one of {FRAMES}", repr(frame))
-    with _captured_fd2() as printed:
+    with captured_stderr() as printed:
         try:
             full = pin.buildModelFromXML(urdf)
         except (RuntimeError, ValueError) as err:
             full = None
             problem = str(err)
     if full is None:
-        said = _urdfdom_message(printed)
+        said = urdfdom_message(printed)
         raise ModelLoadError(f"{source}: Pinocchio cannot parse the URDF: {problem}"
                              + (f" (urdfdom: {said})" if said else ""))  # fmt: skip
     if printed:  # a model that loads keeps its warnings visible
         print("\n".join(printed), file=sys.stderr)
-    model, tip_name, root_to_world = _reduce_to_chain(full, root, tip)
+    model, tip_name, root_to_world = reduce_to_chain(full, root, tip)
     world = frame == "world"
     return Arm(
         name=name,
@@ -514,7 +394,7 @@ def arm_from_urdf_text(
         dh=dh,
         urdf=urdf,
         base=root_to_world if world else None,
-        world_frame=_world_link(full) if world else None,
+        world_frame=world_link(full) if world else None,
     )
 
 
