@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from hypothesis import strategies as st
 
-from arm_ik.analytic import branches, feasible
+from arm_ik.analytic import branches, feasible, limits
 from arm_ik.analytic.feasible import Search
 from arm_ik.analytic.geometry import SRSGeometry
 from arm_ik.dh import Convention, DHRow, DHTable, transform_from_xyz_rpy
@@ -27,7 +27,7 @@ def direct_masks(geom: SRSGeometry, found: Search) -> tuple[Any, Any, Any]:
     sub = np.arange(8 if found.elbow.shape[1] == 2 else 4)
     full = 4 * found.elbow[:, sub // 4] + sub % 4
     out = []
-    for tolerance, cols in ((branches.POINT_TOLERANCE, slice(None, k)),
+    for tolerance, cols in ((limits.POINT_TOLERANCE, slice(None, k)),
                             (LIMIT_TOLERANCE, slice(k, None))):  # fmt: skip
         x = phi[:, cols]
         ang = branches.angles(geom, found.frames, np.where(np.isnan(x), 0.0, x), tolerance)

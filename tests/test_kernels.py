@@ -28,6 +28,7 @@ from arm_ik.analytic import (
     feasible,
     intervals,
     kernels,
+    limits,
     solver,
     swivel,
     swivel_of,
@@ -66,10 +67,10 @@ def _targets(arm: Arm, n: int, seed: int) -> np.ndarray:
 
 def test_the_two_use_the_same_constants() -> None:
     pairs = {
-        "LIMIT_TOL": arm_ik.model.LIMIT_TOLERANCE, "POINT_TOL": branches.POINT_TOLERANCE,
+        "LIMIT_TOL": arm_ik.model.LIMIT_TOLERANCE, "POINT_TOL": limits.POINT_TOLERANCE,
         "EXIST_TOL": euler.EXIST_TOLERANCE, "REACH_TOL": swivel.REACH_TOLERANCE,
         "STRAIGHT_TOL": swivel.STRAIGHT_TOLERANCE, "TANGENT_TOL": swivel.TANGENT_TOLERANCE,
-        "SPLIT_BUDGET": branches.SPLIT_BUDGET, "POINT_NEAR": feasible.POINT_NEAR,
+        "SPLIT_BUDGET": limits.SPLIT_BUDGET, "POINT_NEAR": feasible.POINT_NEAR,
         "NUDGE": intervals.NUDGE, "NEAR_REACH": solver.NEAR_REACH, "MOVES": solver.MOVES,
     }  # fmt: skip
     for name, value in pairs.items():

@@ -41,7 +41,7 @@ class AnalyticTolerances(_Table):
     """Every returned branch vs its target, by Pinocchio FK [rad]."""
     edge: float = 2e-8
     """Joints exactly on a limit [m] and [rad]: a breakpoint there is exact only to ~1e-9 rad
-    near a singular joint, and q is moved into the limits (analytic.branches.POINT_TOLERANCE);
+    near a singular joint, and q is moved into the limits (analytic.limits.POINT_TOLERANCE);
     measured up to 8.5e-9 rad on 10,000 on-limit targets per human arm."""
     tight: float = 1e-13
     """Near-singular stress tests [m] and [rad] (measured ~1e-15; catches lost digits)."""

@@ -6,6 +6,8 @@ The modules follow the computation:
   (:func:`srs_geometry`, cached on the arm);
 * :mod:`~arm_ik.analytic.swivel`: the swivel angle φ that parameterises the redundancy, and the
   breakpoint equations ``k + C cos φ + S sin φ = 0`` of joint limits and branch boundaries;
+* :mod:`~arm_ik.analytic.limits`: joint limits as the closed form checks them, and ``q`` moved
+  into them;
 * :mod:`~arm_ik.analytic.branches`: the 8 branches at given swivels (:func:`all_solutions`);
 * :mod:`~arm_ik.analytic.intervals`: :class:`SwivelSet`, unions of closed swivel intervals;
 * :mod:`~arm_ik.analytic.feasible`: the exact feasible swivel set of each target, as a

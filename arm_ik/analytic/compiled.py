@@ -23,9 +23,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from arm_ik.analytic.branches import covers_circle
 from arm_ik.analytic.euler import euler_constants
 from arm_ik.analytic.geometry import EulerAxes, SRSGeometry, srs_geometry
+from arm_ik.analytic.limits import covers_circle
 from arm_ik.analytic.swivel import equations
 from arm_ik.exceptions import InvalidInputError
 from arm_ik.model import Arm

@@ -8,7 +8,7 @@ changes only at the shoulder's roots and the wrist's only at the wrist's, so on 
 spherical joint is evaluated at its *own* gaps (about half of them) and the results are combined
 on the merged partition, one bit per branch (index ``4·e + 2·s + w``). At a breakpoint both
 joints are evaluated there, with a slack of
-:data:`~arm_ik.analytic.branches.POINT_TOLERANCE` on the limits: roots are exact to rounding,
+:data:`~arm_ik.analytic.limits.POINT_TOLERANCE` on the limits: roots are exact to rounding,
 but near a double root or a singular joint only to ~1e-9 rad.
 
 :func:`swivel_partition` returns that partition (:class:`SwivelPartition`); :func:`feasible_swivels`
@@ -27,16 +27,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from arm_ik.analytic.branches import (
-    N_BRANCHES,
-    POINT_TOLERANCE,
-    evaluate,
-    joint_ok,
-    within,
-    wrap_joint,
-)
+from arm_ik.analytic.branches import N_BRANCHES, evaluate, joint_ok
 from arm_ik.analytic.geometry import SRSGeometry, srs_geometry
 from arm_ik.analytic.intervals import SwivelSet
+from arm_ik.analytic.limits import POINT_TOLERANCE, within, wrap_joint
 from arm_ik.analytic.swivel import (
     SwivelFrames,
     joint_roots,
@@ -218,7 +212,7 @@ def search(geom: SRSGeometry, fr: SwivelFrames) -> Search:
     set is closed); where both are empty it may still be an isolated point, but only where two
     breakpoints meet (within :data:`POINT_NEAR`: two constraints, or a tangency, whose point
     is listed twice): there each joint is evaluated at the point (limits ±
-    :data:`~arm_ik.analytic.branches.POINT_TOLERANCE`) when one of its own roots is near,
+    :data:`~arm_ik.analytic.limits.POINT_TOLERANCE`) when one of its own roots is near,
     else its own gap decides.
 
     Args:

@@ -115,7 +115,7 @@ def wrap_pi(x: float) -> float:
 
 @_jit
 def wrap_joint(lim: np.ndarray, j: int, t: float, atan2: bool) -> float:
-    """:func:`arm_ik.analytic.branches.wrap_joint` for one angle."""
+    """:func:`arm_ik.analytic.limits.wrap_joint` for one angle."""
     if lim[j, L_COVERS] != 0.0:
         return t if atan2 else wrap_pi(t)
     low = lim[j, L_LO] - POINT_TOL
@@ -124,7 +124,7 @@ def wrap_joint(lim: np.ndarray, j: int, t: float, atan2: bool) -> float:
 
 @_jit
 def within(lim: np.ndarray, j: int, t: float, tol: float) -> bool:
-    """:func:`arm_ik.analytic.branches.within` for one angle."""
+    """:func:`arm_ik.analytic.limits.within` for one angle."""
     if tol >= POINT_TOL:
         return t <= lim[j, L_HI] + tol
     return t >= lim[j, L_LO] - tol and t <= lim[j, L_HI] + tol
@@ -132,7 +132,7 @@ def within(lim: np.ndarray, j: int, t: float, tol: float) -> bool:
 
 @_jit
 def nearest_in_limits(lim: np.ndarray, q: np.ndarray) -> None:
-    """:func:`arm_ik.analytic.branches.nearest_in_limits`, in place on ``q`` (7,)."""
+    """:func:`arm_ik.analytic.limits.nearest_in_limits`, in place on ``q`` (7,)."""
     for j in range(7):
         lo, hi = lim[j, L_LO], lim[j, L_HI]
         x = q[j]
@@ -417,7 +417,7 @@ def deficit(jt: np.ndarray, rc: np.ndarray) -> float:
 def fit_split(
     lim: np.ndarray, first: int, t1: float, t3: float, kappa: float, sigma: float, tol: float
 ) -> tuple:
-    """:func:`~arm_ik.analytic.branches.fit_split` for one branch: ``(t1, t3)``."""
+    """:func:`~arm_ik.analytic.limits.fit_split` for one branch: ``(t1, t3)``."""
     last = first + 2
     b1, b3 = lim[first, L_BOUNDED] != 0.0, lim[last, L_BOUNDED] != 0.0
     if not (b1 or b3):

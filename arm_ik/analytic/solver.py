@@ -8,7 +8,7 @@ interval, or the one nearest a seed's own swivel) and then a branch valid there 
 joint-limit margin, or the one nearest the seed). Where no swivel is feasible, the branch and
 swivel closest to valid (least joint-limit violation plus orientation deficit, over every
 breakpoint and gap) give the closest configuration. Every returned ``q`` is then moved into the
-joint limits (:func:`~arm_ik.analytic.branches.nearest_in_limits`: exactly within
+joint limits (:func:`~arm_ik.analytic.limits.nearest_in_limits`: exactly within
 ``[lower, upper]``, never NaN) and the common success rule of :func:`arm_ik.solve` decides.
 """
 
@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from arm_ik.analytic.branches import angles, assemble, evaluate, nearest_in_limits, violation
+from arm_ik.analytic.branches import angles, assemble, evaluate, violation
 from arm_ik.analytic.feasible import (
     BLOCK_SIZE,
     Search,
@@ -32,6 +32,7 @@ from arm_ik.analytic.feasible import (
 )
 from arm_ik.analytic.geometry import SRSGeometry, srs_geometry
 from arm_ik.analytic.intervals import nearest_feasible, widest_centres
+from arm_ik.analytic.limits import nearest_in_limits
 from arm_ik.analytic.swivel import REACH_TOLERANCE, swivel_frames, swivel_of
 from arm_ik.exceptions import InvalidInputError
 from arm_ik.model import Arm

@@ -199,7 +199,7 @@ def select_elbows(geom: SRSGeometry, fr: SwivelFrames) -> tuple[SwivelFrames, ND
     if geom.bounded[3]:
         low = geom.lower[3] - LIMIT_TOLERANCE
         q4 = fr.q4 - TWO_PI * np.floor((fr.q4 - low) / TWO_PI)
-        ok &= q4 <= geom.upper[3] + LIMIT_TOLERANCE  # as branches.within at LIMIT_TOLERANCE
+        ok &= q4 <= geom.upper[3] + LIMIT_TOLERANCE  # as limits.within at LIMIT_TOLERANCE
     if ok.all(axis=1).any():
         return replace(fr, elbow_exists=np.ones_like(ok)), np.repeat(np.arange(2)[None], n, axis=0)
     idx = np.argmax(ok, axis=1)[:, None]
