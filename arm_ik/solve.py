@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from arm_ik.exceptions import ArmIKError, InvalidInputError, UnknownSolverError
@@ -233,7 +234,12 @@ def _judge_one(
     if not all(math.isfinite(v) for v in qs):
         success, why, pos, ori = False, STATUS_NO_SOLUTION, math.inf, math.inf
     else:
-        t, r = target.tolist(), root.fk(q).tolist()
+        # q is finite and (7,), and ``root`` has no base: Pinocchio directly, without
+        # Arm.fk's input checks (a third of this function's time).
+        model, data = root.model, root.data
+        pin.forwardKinematics(model, data, q)
+        r = pin.updateFramePlacement(model, data, root.tip_frame_id).homogeneous.tolist()
+        t = target.tolist()
         pos = math.hypot(r[0][3] - t[0][3], r[1][3] - t[1][3], r[2][3] - t[2][3])
         # R_targetᵀ R_reached
         m = [[t[0][i] * r[0][j] + t[1][i] * r[1][j] + t[2][i] * r[2][j] for j in range(3)]
@@ -331,7 +337,8 @@ def solve(
     spec = solver_spec(method)
     position_tolerance = check_tolerance("position_tolerance", position_tolerance)
     orientation_tolerance = check_tolerance("orientation_tolerance", orientation_tolerance)
-    check_solver_options(method, options)
+    if options:  # names and values; nothing to check without any
+        check_solver_options(method, options)
     # A solver that takes the judge's tolerances (to aim its closest configuration) gets them.
     judged = {"position_tolerance": position_tolerance,
               "orientation_tolerance": orientation_tolerance}  # fmt: skip
