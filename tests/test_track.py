@@ -29,7 +29,12 @@ from arm_ik.trajectory import (
     random_joint_path,
     read_csv,
 )
-from arm_ik.trajectory.candidates import alignment, components, singular_samples
+from arm_ik.trajectory.candidates import (
+    alignment,
+    components,
+    singular_samples,
+    window_samples,
+)
 from arm_ik.trajectory.objectives import HEAD_IN_CLAVICLE, context, elbow_points, kim_criterion
 
 ARMS = ("paper", "human-left", "human-right")
@@ -268,6 +273,29 @@ def test_singular_samples_are_where_the_spherical_joints_come_closest_to_alignme
         top = grid[np.argmax(f, axis=1)]
         err = np.abs(np.angle(np.exp(1j * (samples[:, cols[0]] - top))))
         assert err.max() < 2 * (grid[1] - grid[0]), err.max()
+
+
+def test_window_samples_span_the_singular_window(arms: dict) -> None:
+    # At a window's singular swivel the joint is ε from alignment; at ±w, √2·ε
+    # (θ² ≈ ε² + A δ²); the samples reach from w/8 to 16 w on both sides.
+    arm = arms["paper"]
+    path = _path(arm, 92, 200)
+    poses = path.poses[5:10]  # the shoulder passes 0.26° from alignment at frame 7
+    win = window_samples(arm, poses)
+    centres = singular_samples(arm, poses)  # shoulder top/bottom, wrist top/bottom × elbow
+    for t in range(5):
+        phi = win[t][np.isfinite(win[t])]
+        off = np.angle(np.exp(1j * (phi[:, None] - centres[t][None, :])))
+        col = int(np.argmin(np.abs(off).min(axis=0)))  # the column the window is around
+        w = np.abs(off[:, col]).min() * 8  # the innermost offset is w/8
+        assert np.abs(off[:, col]).max() > 15 * w  # ... the outermost 16 w
+        elbow, wrist, bottom = col % 2, col >= 4, (col // 2) % 2 == 1
+        c = centres[t, col]
+        sol = all_solutions(arm, poses[t : t + 1], np.array([[c, c + w, c - w]]))
+        f = alignment(arm, sol.q[0, :, 4 * elbow])[int(wrist)]
+        theta = np.arccos(np.clip(-f if bottom else f, -1.0, 1.0))
+        assert theta[0] < math.radians(5.0), (t, theta)
+        assert np.abs(theta[1:] / theta[0] - math.sqrt(2.0)).max() < 0.05, (t, theta)
 
 
 def test_components_cover_the_feasible_set_exactly(arms: dict, rng: np.random.Generator) -> None:

@@ -16,6 +16,11 @@ exact-solver API (:func:`arm_ik.analytic.swivel_partition`, :func:`arm_ik.analyt
   that, for a spherical joint ``Rot(a, t1) Rot(b, t2) Rot(c, t3)``, ``a·R(φ) c`` is affine in
   ``(1, cos φ, sin φ)`` (``docs/analytic.md`` §4): its extremes over φ are closed-form once
   three swivels are evaluated.
+* :func:`window_samples` — where a spherical joint comes within :data:`WINDOW_ANGLE` of
+  alignment, swivels spread geometrically across that singular window (from 1/8 to 16 times
+  its width on both sides): there the joint's first and last angles turn by up to π within a
+  fraction of a degree of swivel, and a continuous path through the window lies at a swivel
+  that neither the even samples nor the singular swivel itself resolves.
 """
 
 from __future__ import annotations
@@ -32,6 +37,13 @@ from arm_ik.numeric import TWO_PI, wrap
 
 FIT_SWIVELS = (0.0, 2.0 * math.pi / 3.0, -2.0 * math.pi / 3.0)
 """Swivels [rad] at which the alignment sinusoids of :func:`singular_samples` are fitted."""
+WINDOW_ANGLE = math.radians(5.0)
+"""Closest angular distance [rad] to a spherical joint's alignment below which
+:func:`window_samples` resolves that joint's singular swivel window."""
+WINDOW_OFFSETS = tuple(2.0**k for k in range(-3, 5))
+"""Offsets of :func:`window_samples` from the singular swivel, in units of the window's width."""
+WINDOW_MAX = 0.1
+"""Largest window width [rad] of :func:`window_samples`."""
 
 
 def evaluate(
@@ -54,6 +66,22 @@ def evaluate_one(
     """:func:`evaluate` of one pose (4, 4) at swivels (M,): ``(q (M, 8, 7), exists, valid)``."""
     q, exists, valid = evaluate(arm, pose[None], swivels[None])
     return q[0], exists[0], valid[0]
+
+
+def evaluate_table(
+    arm: Arm, poses: NDArray[np.float64], table: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """:func:`evaluate` of a NaN-padded swivel table (T, J), padding skipped: ``(q, valid)``.
+
+    ``q`` has shape (T, J, 8, 7) (zero at padding), ``valid`` (T, J, 8) (False at padding).
+    """
+    t_idx, j_idx = np.nonzero(np.isfinite(table))
+    q = np.zeros((*table.shape, N_BRANCHES, 7))
+    valid = np.zeros((*table.shape, N_BRANCHES), dtype=bool)
+    if t_idx.size:
+        q_e, _, v_e = evaluate(arm, poses[t_idx], table[t_idx, j_idx][:, None])
+        q[t_idx, j_idx], valid[t_idx, j_idx] = q_e[:, 0], v_e[:, 0]
+    return q, valid
 
 
 @dataclass(frozen=True)
@@ -225,6 +253,25 @@ def alignment(arm: Arm, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], ND
     return out[0], out[1]
 
 
+def _alignment_fit(
+    arm: Arm, poses: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    """``a·R(φ) c = k + A cos(φ − φ_top)`` of the shoulder and the wrist, per elbow branch.
+
+    Returns:
+        ``(k, A, top, exists)``, each shape (T, 2, 2): joint (shoulder, wrist) × elbow branch.
+    """
+    base = np.array(FIT_SWIVELS)
+    q_all, exists_all, _ = evaluate(arm, poses, np.broadcast_to(base, (poses.shape[0], base.size)))
+    q = q_all[:, :, [0, 4], :]  # one branch per elbow sign: R_s and R_w do not depend on s, w
+    exists = np.asarray(exists_all[:, :, [0, 4]].all(axis=1))  # (T, 2)
+    fit = np.linalg.inv(np.stack([np.ones(3), np.cos(base), np.sin(base)], axis=1))
+    coef = np.stack([np.einsum("ij,tje->tie", fit, f) for f in alignment(arm, q)], axis=1)
+    top = np.arctan2(coef[:, :, 2], coef[:, :, 1])
+    amp = np.hypot(coef[:, :, 1], coef[:, :, 2])
+    return coef[:, :, 0], amp, top, np.broadcast_to(exists[:, None, :], top.shape)
+
+
 def singular_samples(arm: Arm, poses: NDArray[np.float64]) -> NDArray[np.float64]:
     """Per frame, the swivels [rad] nearest the shoulder's and the wrist's singularities.
 
@@ -235,14 +282,32 @@ def singular_samples(arm: Arm, poses: NDArray[np.float64]) -> NDArray[np.float64
     Returns:
         Shape (T, 8): NaN where the elbow branch does not exist.
     """
-    base = np.array(FIT_SWIVELS)
-    q_all, exists_all, _ = evaluate(arm, poses, np.broadcast_to(base, (poses.shape[0], base.size)))
-    q = q_all[:, :, [0, 4], :]  # one branch per elbow sign: R_s and R_w do not depend on s, w
-    exists = exists_all[:, :, [0, 4]].all(axis=1)  # (T, 2)
-    fit = np.linalg.inv(np.stack([np.ones(3), np.cos(base), np.sin(base)], axis=1))
+    _, _, top, exists = _alignment_fit(arm, poses)
     out = []
-    for f in alignment(arm, q):  # (T, 3, 2)
-        coef = np.einsum("ij,tje->tie", fit, f)
-        top = np.arctan2(coef[:, 2], coef[:, 1])
-        out += [np.where(exists, wrap(top), np.nan), np.where(exists, wrap(top + math.pi), np.nan)]
+    for j in range(2):
+        out += [np.where(exists[:, j], wrap(top[:, j]), np.nan),
+                np.where(exists[:, j], wrap(top[:, j] + math.pi), np.nan)]  # fmt: skip
     return np.concatenate(out, axis=1)
+
+
+def window_samples(arm: Arm, poses: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Swivels [rad] spread geometrically around the singular swivels of sharp windows, (T, J).
+
+    Near an aligned configuration the spherical joint's first and last angles turn by up to π
+    over a swivel window of width ``w = ε/√A`` (``ε`` the joint's closest angular distance to
+    alignment over the swivel circle, ``A`` the amplitude of ``a·R(φ) c``: there
+    ``θ(φ)² ≈ ε² + A (φ − φ_top)²``). A continuous path through the window lies at a swivel that
+    no fixed spacing resolves; where ``ε`` < :data:`WINDOW_ANGLE`, this gives the swivels
+    ``φ_top ± w·`` :data:`WINDOW_OFFSETS`, which do. NaN-padded.
+    """
+    k, amp, top, exists = _alignment_fit(arm, poses)
+    near = np.arccos(np.clip(k + amp, -1.0, 1.0))  # to the aligned configuration
+    far = np.arccos(np.clip(amp - k, -1.0, 1.0))  # to the anti-aligned one (at the minimum)
+    eps = np.stack([near, far], axis=-1)  # (T, 2, 2, 2)
+    centre = np.stack([top, top + math.pi], axis=-1)
+    width = np.minimum(eps / np.sqrt(np.maximum(amp, 1e-12))[..., None], WINDOW_MAX)
+    sharp = np.asarray(exists[..., None] & (eps < WINDOW_ANGLE))
+    t_idx = np.nonzero(sharp)[0]
+    offs = np.concatenate([-np.asarray(WINDOW_OFFSETS), np.asarray(WINDOW_OFFSETS)])
+    phi = centre[sharp][:, None] + width[sharp][:, None] * offs
+    return _pad_rows(np.repeat(t_idx, offs.size), phi.ravel(), poses.shape[0])
