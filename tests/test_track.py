@@ -92,6 +92,19 @@ def test_paper_paths_that_once_jumped_are_followed_continuously(
     assert res.position_error.max() < 1e-12 and res.orientation_error.max() < 1e-12
 
 
+def test_a_path_through_a_singular_window_changes_label_continuously(arms: dict) -> None:
+    # Paper seed 92 (bench, 200 frames) passes 0.26° from the shoulder's alignment at frame 7;
+    # its branch label swaps 1 -> 3 at frame 8 and the joints turn ~1 rad per mrad of swivel.
+    # Without the window samples the search lost the path there (12 frames: 7.7x its step).
+    arm = arms["paper"]
+    path = _path(arm, 92, 200)
+    res = track(arm, path.poses[:12], q0=path.q[0])
+    gen = np.abs(np.diff(path.q[:12], axis=0)).max()
+    assert res.success.all() and res.reconfigurations.size == 0
+    assert res.max_step <= GOAL_RATIO * gen, res.max_step / gen
+    assert {1, 3} <= set(res.branch.tolist())  # the label swap of the generating path
+
+
 def test_without_q0_the_start_is_free_and_still_continuous(arms: dict) -> None:
     arm = arms["human-left"]
     path = _path(arm, 102)

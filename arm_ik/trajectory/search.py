@@ -16,7 +16,13 @@ swivels), at most ``max_states`` of them. The successors of frame ``t + 1`` are
 * **samples** of the feasible set of frame ``t + 1`` (every feasible piece, and the swivels
   nearest the spherical joints' singularities, :mod:`arm_ik.trajectory.candidates`), reached
   from the state that makes them cheapest — how a path changes piece, crosses a singularity
-  (where two branches meet) or recovers after a feasible set closes.
+  (where two branches meet) or recovers after a feasible set closes;
+* **window samples** (:func:`~arm_ik.trajectory.candidates.window_samples`): swivels spread
+  geometrically across a sharp singular window, where the joints turn by up to π within a
+  fraction of a degree of swivel and a continuous path through the window lies at a swivel
+  nothing else resolves. They are reached only from states within :data:`WINDOW_NEAR` of an
+  alignment, and the states they reach are pruned apart (:data:`WINDOW_STATES` kept besides
+  the others), so they add candidates near a crossing and never crowd out the rest.
 
 Every successor is scored by its step from its predecessor (the squared step norm plus
 ``s⁴/STEEP_STEP²`` of its L∞ norm ``s``, plus :data:`RECONFIGURE_PENALTY` when ``s`` exceeds the
@@ -36,7 +42,7 @@ from numpy.typing import NDArray
 from arm_ik.model import Arm
 from arm_ik.numeric import TWO_PI, wrap
 from arm_ik.trajectory import objectives
-from arm_ik.trajectory.candidates import evaluate_one
+from arm_ik.trajectory.candidates import alignment, evaluate_one
 from arm_ik.trajectory.objectives import Context
 
 BIN_WIDTH = math.radians(3.0)
@@ -47,6 +53,11 @@ also tell states apart: near a singularity, configurations a tiny swivel apart s
 angles very differently (two sheets of one branch), and both must survive the pruning."""
 MAX_STATES = 16
 """States kept per frame (the cheapest bins)."""
+WINDOW_STATES = 4
+"""States reached from window samples kept per frame besides the :data:`MAX_STATES` others."""
+WINDOW_NEAR = math.radians(10.0)
+"""Window samples are reached only from states whose shoulder or wrist is this close [rad] to
+alignment (a path crosses a window only from near it)."""
 FD_STEP = 1e-6
 """Forward-difference step [rad] of ``∂q/∂φ``."""
 MAX_TURN = 0.3
@@ -117,8 +128,16 @@ class States:
         first[1:] = key[order][1:] != key[order][:-1]
         idx = order[first]
         idx = idx[np.argsort(self.cost[idx], kind="stable")][:max_states]
+        return self.take(idx)
+
+    def take(self, idx: NDArray[np.intp]) -> States:
+        """The states ``idx``."""
         return States(self.phi[idx], self.branch[idx], self.q[idx], self.cost[idx],
                        self.back[idx])  # fmt: skip
+
+    def __add__(self, other: States) -> States:
+        return States(*(np.concatenate([getattr(self, f), getattr(other, f)])
+                        for f in ("phi", "branch", "q", "cost", "back")))  # fmt: skip
 
 
 class Scorer:
@@ -148,6 +167,24 @@ def _start(
     cost = np.zeros(j.size) if q_prev is None else scorer.step(qs - q_prev)
     cost = cost + scorer.objective(frame, b, phi[j], qs)
     return States(phi[j], b, qs, cost, np.full(j.size, -1))
+
+
+def _near(arm: Arm, q: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Which configurations (N, 7) have the shoulder or wrist within :data:`WINDOW_NEAR`."""
+    fs, fw = alignment(arm, q)
+    return np.asarray(np.maximum(np.abs(fs), np.abs(fw)) > math.cos(WINDOW_NEAR))
+
+
+def _prune(st: States, from_window: NDArray[np.bool_], max_states: int) -> States:
+    """The cheapest ``max_states`` bins of states not from window samples, plus windows'.
+
+    Of the states reached from window samples, the cheapest :data:`WINDOW_STATES` bins.
+    """
+    kept = st.take(np.flatnonzero(~from_window)).pruned(max_states)
+    reached = from_window & np.isfinite(st.cost)
+    if reached.any():
+        kept = kept + st.take(np.flatnonzero(reached)).pruned(WINDOW_STATES)
+    return kept
 
 
 def _newton(
@@ -193,6 +230,7 @@ def sweep(
     q_prev: NDArray[np.float64] | None,
     *,
     max_states: int = MAX_STATES,
+    windows: int = 0,
 ) -> list[States]:
     """The DP through a run of reachable frames (see the module docstring): every frame's states.
 
@@ -207,11 +245,15 @@ def sweep(
         q_prev: the configuration before the first frame (``q0`` or the end of the previous
             run), or ``None``.
         max_states: states kept per frame.
+        windows: the first ``windows`` columns of ``samples`` are window samples
+            (:func:`~arm_ik.trajectory.candidates.window_samples`): the states they reach are
+            pruned apart, :data:`WINDOW_STATES` of them kept besides the ``max_states`` others,
+            so that they add states near a singular crossing and never crowd out the others.
     """
     n = poses.shape[0]
     history: list[States] = []
     st = _start(scorer, int(frames[0]), samples[0], q_all[0], valid_all[0], q_prev)
-    st = st.pruned(max_states)
+    st = _prune(st, np.nonzero(valid_all[0])[0] < windows, max_states)
     history.append(st)
     for t in range(1, n):
         frame = int(frames[t])
@@ -239,6 +281,9 @@ def sweep(
         j, b = np.nonzero(valid_all[t])
         q_s = q_all[t, j, b]
         total = st.cost[:, None] + scorer.step(q_s[None, :, :] - st.q[:, None, :])
+        in_window = j < windows
+        if in_window.any():  # window samples only from states near an alignment
+            total[:, in_window] += np.where(_near(arm, st.q), 0.0, np.inf)[:, None]
         back_s = np.argmin(total, axis=0)
         cost_s = total[back_s, np.arange(j.size)]
         phi_n = np.concatenate([phi_c, samples[t, j]])
@@ -246,7 +291,8 @@ def sweep(
         q_n = np.concatenate([q_c, q_s])
         cost_n = np.concatenate([cost_c, cost_s]) + scorer.objective(frame, b_n, phi_n, q_n)
         nxt = States(wrap(phi_n), b_n, q_n, cost_n, np.concatenate([back_c, back_s]))
-        st = nxt.pruned(max_states)
+        st = _prune(nxt, np.concatenate([np.zeros(phi_c.size, dtype=bool), j < windows]),
+                    max_states)  # fmt: skip
         history.append(st)
     return history
 

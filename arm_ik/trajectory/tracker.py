@@ -5,7 +5,8 @@ and 8 closed-form branches. :func:`track` chooses one in three stages, all on th
 
 1. **Where to look** (:mod:`~arm_ik.trajectory.candidates`): each frame's exact feasible swivel
    set per branch (:func:`arm_ik.analytic.swivel_partition`), cut into connected pieces and
-   sampled, plus the swivels nearest the spherical joints' singularities.
+   sampled, plus the swivels nearest the spherical joints' singularities and, where a joint
+   comes within a few degrees of alignment, swivels spread across that singular window.
 2. **Search** (:mod:`~arm_ik.trajectory.search`): dynamic programming over branch × swivel bin,
    frame by frame, with each state an exact in-limit configuration and each frame's successors
    both the continuation of the previous states (a band of swivels) and the samples; cost =
@@ -39,7 +40,13 @@ from arm_ik.numeric import readonly
 from arm_ik.pose import as_poses
 from arm_ik.solve import ORIENTATION_TOLERANCE, POSITION_TOLERANCE, judge, solve
 from arm_ik.trajectory import objectives
-from arm_ik.trajectory.candidates import components, feasible_samples, singular_samples
+from arm_ik.trajectory.candidates import (
+    components,
+    evaluate_table,
+    feasible_samples,
+    singular_samples,
+    window_samples,
+)
 from arm_ik.trajectory.objectives import DEFAULT_WEIGHT, OBJECTIVES
 from arm_ik.trajectory.refine import Problem, local, polish
 from arm_ik.trajectory.result import STATUS_RECONFIGURE, TrackResult
@@ -171,15 +178,19 @@ def track(
                               extra], axis=1)  # fmt: skip
     real = np.isfinite(samples)
     sol = all_solutions(arm, targets, np.where(real, samples, 0.0))
-    valid = sol.valid & real[..., None]
+    windows = window_samples(arm, targets)  # few frames: evaluated without padding
+    q_win, valid_win = evaluate_table(arm, targets, windows)
+    samples = np.concatenate([windows, samples], axis=1)
+    q_samples = np.concatenate([q_win, sol.q], axis=1)
+    valid = np.concatenate([valid_win, sol.valid & real[..., None]], axis=1)
     pinned = False
     if prev0 is not None:  # q0 reaches frame 0 itself: the path starts exactly there
-        gap = np.where(valid[0, -1], np.abs(sol.q[0, -1] - prev0).max(axis=-1), np.inf)
+        gap = np.where(valid[0, -1], np.abs(q_samples[0, -1] - prev0).max(axis=-1), np.inf)
         if gap.min() <= PIN_TOLERANCE:
             valid[0] = False
             valid[0, -1, int(np.argmin(gap))] = True
             pinned = True
-    reachable = valid.any(axis=(1, 2))
+    reachable: NDArray[np.bool_] = np.asarray(valid.any(axis=(1, 2)))
     ctx = objectives.context(arm, targets, comps, objective, down=down, head=head)
     scorer = Scorer(arm, ctx, float(weight), StepCost(wts, threshold))
 
@@ -191,7 +202,8 @@ def track(
         frames = np.arange(a, z)
         problem = Problem(arm, targets[a:z], frames, comps, scorer, q_prev,
                           np.ones(7) if wts is None else wts, pinned and a == 0)  # fmt: skip
-        route = _best_route(arm, problem, samples[a:z], sol.q[a:z], valid[a:z], max_states)
+        route = _best_route(arm, problem, samples[a:z], q_samples[a:z], valid[a:z], max_states,
+                            windows.shape[1])  # fmt: skip
         q[a:z], swivel[a:z], branch[a:z] = route.q, route.swivel, route.branch
         q_prev = route.q[-1]
     status = np.full(n, "ok", dtype=object)
@@ -234,7 +246,7 @@ def track(
 
 def _best_route(
     arm: Arm, p: Problem, samples: NDArray[np.float64], q_all: NDArray[np.float64],
-    valid: NDArray[np.bool_], max_states: int,
+    valid: NDArray[np.bool_], max_states: int, windows: int,
 ) -> Route:  # fmt: skip
     """Sweep forwards and backwards, join the two at their best meeting frame, refine.
 
@@ -246,7 +258,7 @@ def _best_route(
     (:func:`~arm_ik.trajectory.search.meet`).
     """
     forward = sweep(arm, p.poses, samples, q_all, valid, p.scorer, p.frames, p.q_prev,
-                    max_states=max_states)  # fmt: skip
+                    max_states=max_states, windows=windows)  # fmt: skip
     route = backtrack(forward, int(np.argmin(forward[-1].cost)))
     for _ in range(REPAIRS):
         steps = np.abs(np.diff(route.q, axis=0)).max(axis=1)
@@ -255,7 +267,8 @@ def _best_route(
             break
         k = int(jumps[0])  # the first jump k -> k + 1: sweep back from frame k + 1 to the start
         back = sweep(arm, p.poses[k::-1], samples[k::-1], q_all[k::-1], valid[k::-1], p.scorer,
-                     p.frames[k::-1], route.q[k + 1], max_states=max_states)  # fmt: skip
+                     p.frames[k::-1], route.q[k + 1], max_states=max_states,
+                     windows=windows)  # fmt: skip
         head = meet(p.scorer, forward[: k + 1], back[::-1])
         if _route_cost(p, head, route.q[k + 1]) + 1e-12 < _route_cost(
             p, _cut(route, k + 1), route.q[k + 1]
