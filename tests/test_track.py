@@ -29,7 +29,12 @@ from arm_ik.trajectory import (
     random_joint_path,
     read_csv,
 )
-from arm_ik.trajectory.candidates import alignment, components, singular_samples
+from arm_ik.trajectory.candidates import (
+    alignment,
+    components,
+    singular_samples,
+    window_samples,
+)
 from arm_ik.trajectory.objectives import HEAD_IN_CLAVICLE, context, elbow_points, kim_criterion
 
 ARMS = ("paper", "human-left", "human-right")
@@ -85,6 +90,19 @@ def test_paper_paths_that_once_jumped_are_followed_continuously(
     assert res.success.all() and res.reconfigurations.size == 0, f"{seed=}: {why}"
     assert res.max_step <= GOAL_RATIO * path.max_step, f"{seed=} {res.max_step=}: {why}"
     assert res.position_error.max() < 1e-12 and res.orientation_error.max() < 1e-12
+
+
+def test_a_path_through_a_singular_window_changes_label_continuously(arms: dict) -> None:
+    # Paper seed 92 (bench, 200 frames) passes 0.26° from the shoulder's alignment at frame 7;
+    # its branch label swaps 1 -> 3 at frame 8 and the joints turn ~1 rad per mrad of swivel.
+    # Without the window samples the search lost the path there (12 frames: 7.7x its step).
+    arm = arms["paper"]
+    path = _path(arm, 92, 200)
+    res = track(arm, path.poses[:12], q0=path.q[0])
+    gen = np.abs(np.diff(path.q[:12], axis=0)).max()
+    assert res.success.all() and res.reconfigurations.size == 0
+    assert res.max_step <= GOAL_RATIO * gen, res.max_step / gen
+    assert {1, 3} <= set(res.branch.tolist())  # the label swap of the generating path
 
 
 def test_without_q0_the_start_is_free_and_still_continuous(arms: dict) -> None:
@@ -268,6 +286,29 @@ def test_singular_samples_are_where_the_spherical_joints_come_closest_to_alignme
         top = grid[np.argmax(f, axis=1)]
         err = np.abs(np.angle(np.exp(1j * (samples[:, cols[0]] - top))))
         assert err.max() < 2 * (grid[1] - grid[0]), err.max()
+
+
+def test_window_samples_span_the_singular_window(arms: dict) -> None:
+    # At a window's singular swivel the joint is ε from alignment; at ±w, √2·ε
+    # (θ² ≈ ε² + A δ²); the samples reach from w/8 to 16 w on both sides.
+    arm = arms["paper"]
+    path = _path(arm, 92, 200)
+    poses = path.poses[5:10]  # the shoulder passes 0.26° from alignment at frame 7
+    win = window_samples(arm, poses)
+    centres = singular_samples(arm, poses)  # shoulder top/bottom, wrist top/bottom × elbow
+    for t in range(5):
+        phi = win[t][np.isfinite(win[t])]
+        off = np.angle(np.exp(1j * (phi[:, None] - centres[t][None, :])))
+        col = int(np.argmin(np.abs(off).min(axis=0)))  # the column the window is around
+        w = np.abs(off[:, col]).min() * 8  # the innermost offset is w/8
+        assert np.abs(off[:, col]).max() > 15 * w  # ... the outermost 16 w
+        elbow, wrist, bottom = col % 2, col >= 4, (col // 2) % 2 == 1
+        c = centres[t, col]
+        sol = all_solutions(arm, poses[t : t + 1], np.array([[c, c + w, c - w]]))
+        f = alignment(arm, sol.q[0, :, 4 * elbow])[int(wrist)]
+        theta = np.arccos(np.clip(-f if bottom else f, -1.0, 1.0))
+        assert theta[0] < math.radians(5.0), (t, theta)
+        assert np.abs(theta[1:] / theta[0] - math.sqrt(2.0)).max() < 0.05, (t, theta)
 
 
 def test_components_cover_the_feasible_set_exactly(arms: dict, rng: np.random.Generator) -> None:
