@@ -10,6 +10,7 @@ result so that its world *is* the root frame; :func:`captured_stderr` and
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import sys
 import tempfile
@@ -19,10 +20,18 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from arm_ik.exceptions import ArmIKError, InvalidChainError, InvalidInputError, UnknownFrameError
+from arm_ik.exceptions import (
+    ArmIKError,
+    InvalidChainError,
+    InvalidInputError,
+    ModelLoadError,
+    UnknownFrameError,
+)
 
 N_JOINTS = 7
 """Joints of an arm: a serial chain of 7 bounded revolute joints."""
+AXIS_TOLERANCE = 1e-9
+"""Largest accepted deviation of a joint axis' norm from 1."""
 REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
 """Pinocchio joint models accepted in the chain."""
 
@@ -142,3 +151,25 @@ def urdfdom_message(lines: list[str]) -> str:
     kept = [line.strip().removeprefix("Error:").strip() for line in lines
             if line.strip() and not line.strip().startswith("at line ")]  # fmt: skip
     return "; ".join(kept)
+
+
+def check_joints(
+    model: pin.Model, lower: NDArray[np.float64], upper: NDArray[np.float64], source: str
+) -> None:
+    """Limits finite and ordered, axes of unit length; each error names the joint and file."""
+    names = [model.names[j] for j in range(1, N_JOINTS + 1)]
+    for name, lo, up in zip(names, lower.tolist(), upper.tolist(), strict=True):
+        if not (math.isfinite(lo) and math.isfinite(up)):
+            raise ModelLoadError(f"{source}: joint '{name}': limits must be finite, got "
+                                 f"lower = {lo}, upper = {up} [rad]")  # fmt: skip
+        if lo > up:
+            raise ModelLoadError(f"{source}: joint '{name}': lower limit {lo:.6g} rad is "
+                                 f"above upper limit {up:.6g} rad")  # fmt: skip
+    for j, name in enumerate(names, start=1):
+        joint = model.joints[j]
+        if joint.shortname() != "JointModelRevoluteUnaligned":
+            continue
+        axis = np.asarray(joint.extract().axis, dtype=np.float64)
+        if not abs(float(np.linalg.norm(axis)) - 1.0) <= AXIS_TOLERANCE:
+            raise ModelLoadError(f"{source}: joint '{name}' has axis {axis.tolist()}, not a "
+                                 "unit vector (a zero axis, <axis xyz=\"0 0 0\"/>?)")  # fmt: skip

@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import importlib.metadata
-import math
 import numbers
 import os
 import sys
@@ -26,7 +24,15 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from arm_ik.chain import N_JOINTS, captured_stderr, reduce_to_chain, urdfdom_message, world_link
+from arm_ik.catalog import BUILTIN_MODELS, human_urdf_path, models_dir
+from arm_ik.chain import (
+    N_JOINTS,
+    captured_stderr,
+    check_joints,
+    reduce_to_chain,
+    urdfdom_message,
+    world_link,
+)
 from arm_ik.dh import DHTable, real_array, rigid_transform
 from arm_ik.dh_file import load_dh
 from arm_ik.exceptions import (
@@ -37,6 +43,7 @@ from arm_ik.exceptions import (
     UnknownFrameError,
     UnknownModelError,
 )
+from arm_ik.numeric import common_point
 from arm_ik.urdf import BASE_LINK, TOOL_LINK, urdf_from_dh
 
 LIMIT_TOLERANCE = 1e-10
@@ -44,65 +51,6 @@ LIMIT_TOLERANCE = 1e-10
 FRAMES = ("root", "world")
 """What :func:`load_arm`'s ``frame`` may be: poses in the chain's root frame, or in the source
 model's world frame."""
-AXIS_TOLERANCE = 1e-9
-"""Largest accepted deviation of a joint axis' norm from 1."""
-
-
-def models_dir() -> Path:
-    """Directory holding the DH tables and generated URDFs (``models/``)."""
-    here = Path(__file__).resolve().parent
-    for candidate in (here / "models", here.parent / "models"):
-        if (candidate / "paper_arm.toml").is_file():
-            return candidate
-    raise ModelLoadError(f"cannot find the models/ directory next to {here}")
-
-
-def human_urdf_path() -> Path:
-    """Path of ``human.urdf`` inside the installed example-robot-data package.
-
-    Uses example-robot-data's Python loader when it exists, otherwise the file list of the
-    installed distribution, so no site-packages path is hard-coded.
-
-    Raises:
-        ModelLoadError: example-robot-data is not installed or ships no human.urdf.
-    """
-    try:
-        from example_robot_data.robots_loader import getModelPath
-
-        directory = Path(getModelPath("human_description/robots/human.urdf"))
-        path = directory / "human_description" / "robots" / "human.urdf"
-        if path.is_file():
-            return path
-    except (ImportError, OSError):
-        pass  # no loader, or a loader that cannot find the file: try the file list
-    try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
-        raise ModelLoadError(
-            "example-robot-data is not installed; `pip install example-robot-data`"
-        ) from None
-    for f in dist.files or []:
-        if str(f).endswith("human_description/robots/human.urdf"):
-            return Path(str(dist.locate_file(f)))
-    raise ModelLoadError("the installed example-robot-data has no human_description/human.urdf")
-
-
-@dataclass(frozen=True)
-class _Builtin:
-    description: str
-    root: str | None
-    tip: str | None
-    dh_file: str  # in models/; for the human arms, a DH table with q_dh = q_urdf
-
-
-BUILTIN_MODELS: dict[str, _Builtin] = {
-    "paper": _Builtin("Table 1 of Al-Faiz & Al-Mashhadany (2010), models/paper_arm.toml",
-                      None, None, "paper_arm.toml"),
-    "human-left": _Builtin("left arm of example-robot-data's human.urdf, rooted at the clavicle",
-                           "left_clavicle", "left_hand", "human_left_arm.toml"),
-    "human-right": _Builtin("right arm of example-robot-data's human.urdf, rooted at the clavicle",
-                            "right_clavicle", "right_hand", "human_right_arm.toml"),
-}  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,7 +111,7 @@ class Arm:
                 raise InvalidInputError(attr, expected, f"shape {arr.shape}")
             arr.setflags(write=False)
             object.__setattr__(self, attr, arr)
-        _check_joints(self)
+        check_joints(self.model, self.lower, self.upper, self.source)
         if not self.model.existFrame(self.tip_frame):
             raise UnknownFrameError(self.tip_frame, [f.name for f in self.model.frames])
         base = rigid_transform(self.base, "base")
@@ -305,48 +253,7 @@ class Arm:
         return centre
 
 
-def common_point(
-    points: NDArray[np.float64], directions: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], float]:
-    """Least-squares point of lines (a point and a unit direction each) and its largest miss.
-
-    Args:
-        points: a point on each line [m], shape (K, 3).
-        directions: unit directions, shape (K, 3).
-
-    Returns:
-        ``(point, miss)``: the point [m], shape (3,), minimising the summed squared distances
-        to the lines (the minimum-norm one when the lines are parallel), and its largest
-        distance to a line [m].
-    """
-    proj = np.eye(3)[None] - directions[:, :, None] * directions[:, None, :]
-    rhs = np.einsum("kij,kj->i", proj, points)
-    point = np.asarray(np.linalg.lstsq(proj.sum(axis=0), rhs, rcond=None)[0], dtype=np.float64)
-    miss = np.linalg.norm(np.einsum("kij,kj->ki", proj, point - points), axis=1)
-    return point, float(miss.max())
-
-
 # --------------------------------------------------------------------------- loading
-
-
-def _check_joints(arm: Arm) -> None:
-    """Limits finite and ordered, axes of unit length; each error names the joint and file."""
-    names = [arm.model.names[j] for j in range(1, N_JOINTS + 1)]
-    for name, lo, up in zip(names, arm.lower.tolist(), arm.upper.tolist(), strict=True):
-        if not (math.isfinite(lo) and math.isfinite(up)):
-            raise ModelLoadError(f"{arm.source}: joint '{name}': limits must be finite, got "
-                                 f"lower = {lo}, upper = {up} [rad]")  # fmt: skip
-        if lo > up:
-            raise ModelLoadError(f"{arm.source}: joint '{name}': lower limit {lo:.6g} rad is "
-                                 f"above upper limit {up:.6g} rad")  # fmt: skip
-    for j, name in enumerate(names, start=1):
-        joint = arm.model.joints[j]
-        if joint.shortname() != "JointModelRevoluteUnaligned":
-            continue
-        axis = np.asarray(joint.extract().axis, dtype=np.float64)
-        if not abs(float(np.linalg.norm(axis)) - 1.0) <= AXIS_TOLERANCE:
-            raise ModelLoadError(f"{arm.source}: joint '{name}' has axis {axis.tolist()}, not a "
-                                 "unit vector (a zero axis, <axis xyz=\"0 0 0\"/>?)")  # fmt: skip
 
 
 def arm_from_urdf_text(
@@ -470,7 +377,7 @@ def load_arm(
     if key in BUILTIN_MODELS and (root is not None or tip is not None):
         raise ArmIKError(
             f"root/tip apply to URDF files; the built-in model '{key}' has a fixed chain "
-            "(pass the URDF path instead: arm_ik.model.human_urdf_path(), or --model PATH)"
+            "(pass the URDF path instead: arm_ik.catalog.human_urdf_path(), or --model PATH)"
         )
     if key == "paper":
         return arm_from_dh(load_dh(models_dir() / "paper_arm.toml"), name="paper", frame=frame)

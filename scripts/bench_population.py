@@ -37,8 +37,8 @@ from pathlib import Path
 from arm_ik import load_arm
 from arm_ik.capability import MapSpec, compute_chunk, plan_map
 from arm_ik.capability.store import MapStore, write_chunk
+from arm_ik.catalog import models_dir
 from arm_ik.cluster import ClusterSpec, Executor
-from arm_ik.model import models_dir
 from arm_ik.population import build_population, population_arms, read_population
 
 POPULATION = models_dir() / "population" / "human_urdf_scaled_20.csv"

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from arm_ik.model import BUILTIN_MODELS
+from arm_ik.catalog import BUILTIN_MODELS
 from arm_ik.paper.workspace import DEFAULT_MODEL, DEFAULT_N, DEFAULT_SEED, report, run
 
 

@@ -4,8 +4,9 @@ Usage: ``python scripts/validate_capability.py [--model human-left] [--resolutio
 [--orientations 200] [--out results/capmap] [--sound 1000] [--complete 2000]
 [--compare-resolution 0.05] [--compare-orientations 200] [--budget S]``. Builds (or resumes)
 the map with :func:`arm_ik.capability.build_map`, then runs :mod:`arm_ik.capability.validate`
-and prints every number ``docs/capability.md`` quotes; writes ``validation.json`` and the
-cells-found-vs-time figure (``plots/capmap_sampled.png``/``.svg``) next to the map.
+and :mod:`arm_ik.capability.sampled` and prints every number ``docs/capability.md`` quotes;
+writes ``validation.json`` and the cells-found-vs-time figure
+(``plots/capmap_sampled.png``/``.svg``) next to the map.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from arm_ik import load_arm
-from arm_ik.capability import MapSpec, build_map, load, plan_map
+from arm_ik.capability import MapSpec, build_map, load, plan_map, sampled
 from arm_ik.capability import validate as v
 from arm_ik.cluster import ClusterSpec
 
@@ -99,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
         cspec = MapSpec(model=args.model,
                         resolution=args.compare_resolution or args.resolution,
                         orientations=args.compare_orientations or args.orientations)  # fmt: skip
-        cmp = v.compare_sampled_maps(arm, cspec, budget=args.budget)
+        cmp = sampled.compare_sampled_maps(arm, cspec, budget=args.budget)
         ds_c = ds
         if cspec != spec:  # the diagnoses need the compared map's cells
             build_map(

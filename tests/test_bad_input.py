@@ -27,9 +27,9 @@ from arm_ik import (
     load_dh,
     solve,
 )
+from arm_ik.catalog import human_urdf_path, models_dir
 from arm_ik.cli import main
 from arm_ik.dls import DLSOptions
-from arm_ik.model import human_urdf_path, models_dir
 from arm_ik.sweep import SweepConfig
 from arm_ik.sweep.integrity import LOCK_NAME
 from arm_ik.urdf import urdf_from_dh

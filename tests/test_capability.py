@@ -39,19 +39,19 @@ from arm_ik.capability.orientations import (
     super_fibonacci,
     zacharias,
 )
+from arm_ik.capability.sampled import compare_sampled_maps
 from arm_ik.capability.store import MapStore
 from arm_ik.capability.validate import (
     check_completeness,
     check_soundness,
-    compare_sampled_maps,
     diagnose,
     orientation_uniformity,
     sample_cells,
     smallest_limit_violation,
 )
+from arm_ik.catalog import models_dir
 from arm_ik.cli import main
 from arm_ik.exceptions import InvalidInputError, OutputError, OutputInUseError
-from arm_ik.model import models_dir
 from arm_ik.sweep.targets import so3_orientations
 
 SPECS = {

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
+from arm_ik.catalog import models_dir
 from arm_ik.cli import main
-from arm_ik.model import models_dir
 
 
 def test_urdf_command_writes_and_checks(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -10,8 +10,8 @@ import pytest
 from tolerances import AGREEMENT, PRINTED
 
 from arm_ik import Convention, DHRow, DHTable, DHTableError, load_dh
+from arm_ik.catalog import models_dir
 from arm_ik.dh_file import parse_angle
-from arm_ik.model import models_dir
 
 PAPER_TOML = models_dir() / "paper_arm.toml"
 

@@ -8,7 +8,7 @@ import numpy as np
 from tolerances import AGREEMENT
 
 from arm_ik import Convention, arm_from_dh, load_dh
-from arm_ik.model import models_dir
+from arm_ik.catalog import models_dir
 from arm_ik.paper.dh_reading import reading_report
 
 

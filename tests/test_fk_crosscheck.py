@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 from tolerances import AGREEMENT
 
 from arm_ik import Arm, Convention, DHRow, DHTable, arm_from_dh, load_dh
+from arm_ik.catalog import models_dir
 from arm_ik.dh import transform_from_xyz_rpy
-from arm_ik.model import models_dir
 from arm_ik.pose import orientation_error, position_error
 from arm_ik.urdf import BASE_LINK, TOOL_LINK
 

@@ -14,10 +14,10 @@ import pinocchio as pin
 import pytest
 
 from arm_ik import Arm, load_arm, solve
+from arm_ik.catalog import human_urdf_path
 from arm_ik.cli import main
 from arm_ik.cluster import ArmSpec
 from arm_ik.exceptions import InvalidInputError
-from arm_ik.model import human_urdf_path
 from arm_ik.pose import orientation_error, position_error
 
 FK_AGREEMENT = 1e-12

@@ -25,7 +25,7 @@ from arm_ik import (
     load_arm,
     load_dh,
 )
-from arm_ik.model import human_urdf_path, models_dir
+from arm_ik.catalog import human_urdf_path, models_dir
 from arm_ik.pose import orientation_error, position_error
 
 SIDES = ("left", "right")

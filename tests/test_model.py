@@ -21,7 +21,7 @@ from arm_ik import (
     UnknownModelError,
     load_arm,
 )
-from arm_ik.model import models_dir
+from arm_ik.catalog import models_dir
 from arm_ik.pose import orientation_error, position_error
 from arm_ik.urdf import urdf_from_dh
 

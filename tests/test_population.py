@@ -17,9 +17,9 @@ import arm_ik
 from arm_ik import load_arm
 from arm_ik.capability import CapabilityMapError, MapSpec, load
 from arm_ik.capability.run import interleave
+from arm_ik.catalog import models_dir
 from arm_ik.cli import main
 from arm_ik.exceptions import InvalidInputError, PopulationError
-from arm_ik.model import models_dir
 from arm_ik.population import (
     build_population,
     load_population,

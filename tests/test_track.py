@@ -17,9 +17,9 @@ import pytest
 import arm_ik
 from arm_ik import track
 from arm_ik.analytic import all_solutions, srs_geometry, swivel_of
+from arm_ik.catalog import human_urdf_path
 from arm_ik.cli import main
 from arm_ik.exceptions import ArmIKError, InvalidInputError, InvalidPoseError
-from arm_ik.model import human_urdf_path
 from arm_ik.trajectory import (
     STATUS_RECONFIGURE,
     circle,

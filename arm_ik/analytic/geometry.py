@@ -29,8 +29,8 @@ from numpy.typing import NDArray
 
 from arm_ik.analytic._vec import split, unit
 from arm_ik.exceptions import NotSRSError
-from arm_ik.model import LIMIT_TOLERANCE, Arm, common_point
-from arm_ik.numeric import TWO_PI
+from arm_ik.model import LIMIT_TOLERANCE, Arm
+from arm_ik.numeric import TWO_PI, common_point
 
 SRS_TOLERANCE = 1e-9
 """Largest distance [m] between a spherical joint's axes and their common point."""

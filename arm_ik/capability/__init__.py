@@ -16,7 +16,8 @@ dexterity index no sampled map has. The modules follow the data:
   task (computed and written by its worker);
 * :mod:`~arm_ik.capability.run`: the drivers :func:`build_map` / :func:`build_maps` (chunks as
   tasks on :mod:`arm_ik.cluster`) and their :class:`MapSummary`;
-* :mod:`~arm_ik.capability.validate`: soundness, completeness, sampled maps, uniformity.
+* :mod:`~arm_ik.capability.validate`: soundness, completeness, uniformity;
+* :mod:`~arm_ik.capability.sampled`: the exact map against sampled maps at equal time.
 
 xarray, zarr and dask are imported only when a map is written or read.
 """

@@ -7,10 +7,11 @@ import sys
 from pathlib import Path
 
 from arm_ik.capability.spec import DEFAULT_ORIENTATIONS, DEFAULT_RESOLUTION, MapSpec
+from arm_ik.catalog import BUILTIN_MODELS
 from arm_ik.cli._common import add_cluster_arguments, cluster_from_args, sigterm_interrupts
 from arm_ik.cluster import ClusterSpec
 from arm_ik.exceptions import ArmIKError, InvalidInputError
-from arm_ik.model import BUILTIN_MODELS, Arm, load_arm
+from arm_ik.model import Arm, load_arm
 
 HELP = "build the exact capability map (voxels × orientations) of an S-R-S arm"
 DESCRIPTION = (

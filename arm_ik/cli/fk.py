@@ -6,7 +6,8 @@ import argparse
 
 import numpy as np
 
-from arm_ik.model import BUILTIN_MODELS, FRAMES, load_arm
+from arm_ik.catalog import BUILTIN_MODELS
+from arm_ik.model import FRAMES, load_arm
 
 HELP = "print the Pinocchio FK of a configuration"
 

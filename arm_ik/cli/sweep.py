@@ -8,9 +8,9 @@ import sys
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
+from arm_ik.catalog import BUILTIN_MODELS
 from arm_ik.cli._common import add_cluster_arguments, cluster_from_args, sigterm_interrupts
 from arm_ik.exceptions import ArmIKError, InvalidInputError
-from arm_ik.model import BUILTIN_MODELS
 from arm_ik.sweep import config as sweep_config
 from arm_ik.sweep.run import run_sweep
 

@@ -8,8 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
+from arm_ik.catalog import BUILTIN_MODELS
 from arm_ik.exceptions import ArmIKError
-from arm_ik.model import BUILTIN_MODELS, load_arm
+from arm_ik.model import load_arm
 from arm_ik.trajectory import OBJECTIVES, TrackResult, demo_path, read_csv, track
 from arm_ik.trajectory.objectives import DOWN
 from arm_ik.trajectory.paths import CSV_POSITION, CSV_QUATERNION, KINDS, HandPath

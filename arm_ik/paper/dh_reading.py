@@ -16,10 +16,12 @@ from typing import Generic, TypeVar
 
 import numpy as np
 
+from arm_ik.catalog import models_dir
 from arm_ik.dh import Convention, DHTable
 from arm_ik.dh_file import load_dh
 from arm_ik.exceptions import UnsupportedArmError
-from arm_ik.model import Arm, arm_from_dh, common_point, load_arm, models_dir
+from arm_ik.model import Arm, arm_from_dh, load_arm
+from arm_ik.numeric import common_point
 
 T = TypeVar("T")
 U = TypeVar("U")

@@ -17,7 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from arm_ik.model import BUILTIN_MODELS, load_arm
+from arm_ik.catalog import BUILTIN_MODELS
+from arm_ik.model import load_arm
 from arm_ik.sweep.config import SweepConfig
 from arm_ik.sweep.run import run_sweep
 
