@@ -5,6 +5,7 @@ The least-squares common point of lines finds a shoulder or wrist centre from it
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any, TypeVar
 
@@ -26,6 +27,14 @@ def readonly(arr: _Array) -> _Array:
     """Mark ``arr`` read-only and return it (stored arrays are never written to)."""
     arr.setflags(write=False)
     return arr
+
+
+def freeze_arrays(obj: Any) -> None:
+    """Mark every array field of dataclass instance ``obj`` read-only (for ``__post_init__``)."""
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if isinstance(value, np.ndarray):
+            value.setflags(write=False)
 
 
 def common_point(

@@ -40,7 +40,7 @@ from arm_ik.analytic.swivel import (
 )
 from arm_ik.exceptions import InvalidInputError
 from arm_ik.model import LIMIT_TOLERANCE, Arm
-from arm_ik.numeric import TWO_PI
+from arm_ik.numeric import TWO_PI, freeze_arrays
 from arm_ik.pose import as_poses
 
 BLOCK_SIZE = 1024
@@ -71,8 +71,7 @@ class SwivelPartition:
     points: NDArray[np.uint8]
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            getattr(self, f.name).setflags(write=False)
+        freeze_arrays(self)
 
     def __len__(self) -> int:
         return int(self.breaks.shape[0])

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from arm_ik.exceptions import ArmIKError, InvalidInputError
 from arm_ik.model import Arm
+from arm_ik.numeric import freeze_arrays
 from arm_ik.pose import as_poses
 
 KINDS = ("line", "circle", "figure8")
@@ -49,10 +50,7 @@ class HandPath:
     q: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, np.ndarray):
-                value.setflags(write=False)
+        freeze_arrays(self)
 
     def __len__(self) -> int:
         return int(self.poses.shape[0])

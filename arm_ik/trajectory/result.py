@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from arm_ik.analytic import SwivelPartition
+from arm_ik.numeric import freeze_arrays
 
 STATUS_RECONFIGURE = "reconfigure"
 """The frame is solved, but reaching it from the previous frame takes a step larger than the
@@ -56,10 +57,7 @@ class TrackResult:
     solve_time: float
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, np.ndarray):
-                value.setflags(write=False)
+        freeze_arrays(self)
 
     def __len__(self) -> int:
         return int(self.q.shape[0])
