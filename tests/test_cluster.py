@@ -14,7 +14,6 @@ import re
 import signal
 import subprocess
 import sys
-import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -25,6 +24,7 @@ import psutil
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+from cluster_faults import POLL, assert_one_busy_worker_died, killing_the_busiest_worker
 
 import arm_ik
 from arm_ik import exceptions
@@ -45,7 +45,6 @@ LONG = ["--model", "human-left", "--solvers", "analytic,dls", "--targets", "grid
 """2 × 21 parts, a few seconds of DLS on unreachable targets: long enough to interrupt."""
 QUICK = ["--solvers", "analytic", "--targets", "joint", "--samples", "120", "--part-size", "40",
          "--no-plots", "--no-progress"]  # fmt: skip
-POLL = 0.02  # [s]
 
 
 def _same_rows(a: pa.Table, b: pa.Table) -> None:
@@ -258,31 +257,12 @@ def test_killed_worker_loses_its_parts_to_the_other(
     tmp_path: Path, cluster: Executor, long_reference: Path
 ) -> None:
     """Last in this file: the nanny replaces the killed worker, but it starts cold."""
-    client = cluster.client
-    before = client.run(os.getpid)  # worker address -> pid
     out = tmp_path / "killed"
-    killed: list[tuple[str, int, int]] = []
-
-    def kill_one() -> None:
-        deadline = time.monotonic() + 60
-        while _n_parts(out) < 4 and time.monotonic() < deadline:
-            time.sleep(POLL)
-        busy = {w: len(keys) for w, keys in client.processing().items() if keys}
-        victim = max(busy, key=busy.__getitem__) if busy else next(iter(before))
-        killed.append((victim, before[victim], busy.get(victim, 0)))
-        os.kill(before[victim], signal.SIGKILL)
-
-    killer = threading.Thread(target=kill_one)
-    killer.start()
     config = SweepConfig(model="human-left", solvers=("analytic", "dls"), targets=("grid",),
                          samples=600, n_orientations=4, part_size=25)  # fmt: skip
-    try:
+    with killing_the_busiest_worker(cluster.client, lambda: _n_parts(out) >= 4) as killed:
         run_sweep(arm_ik.load_arm("human-left"), config, out, cluster=cluster)
-    finally:
-        killer.join()
-    ((_, pid, tasks),) = killed
-    assert tasks > 0, "the killed worker held no task"
-    assert not psutil.pid_exists(pid) or psutil.Process(pid).status() == psutil.STATUS_ZOMBIE
+    assert_one_busy_worker_died(killed)
     assert _n_parts(out) == _n_parts(long_reference)
     _same_store(long_reference, out)
 

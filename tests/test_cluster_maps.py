@@ -9,12 +9,10 @@ stopped by SIGTERM keeps its finished chunks and the rerun computes only the res
 from __future__ import annotations
 
 import json
-import os
 import re
 import signal
 import subprocess
 import sys
-import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -22,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import psutil
 import pytest
+from cluster_faults import POLL, assert_one_busy_worker_died, killing_the_busiest_worker
 
 from arm_ik import load_arm
 from arm_ik.capability import MapSpec, build_map, load
@@ -37,7 +36,6 @@ MANY = MapSpec(model="human-left", resolution=0.1, orientations=20, chunk_voxels
 """125 small chunks: long enough on 2 workers to kill one, or the client, mid-map."""
 MANY_ARGS = ["capmap", "--model", "human-left", "--resolution", "0.1", "--orientations", "20",
              "--chunk-voxels", "3", "--no-plots", "--no-progress"]  # fmt: skip
-POLL = 0.02  # [s]
 
 
 def _records(out: Path) -> int:
@@ -132,28 +130,9 @@ def test_killed_worker_loses_its_chunks_to_the_other(
     tmp_path: Path, cluster: Executor, many_reference: Path
 ) -> None:
     """Last in this file: the nanny replaces the killed worker, but it starts cold."""
-    client = cluster.client
-    before = client.run(os.getpid)  # worker address -> pid
     out = tmp_path / "killed"
-    killed: list[tuple[str, int, int]] = []
-
-    def kill_one() -> None:
-        deadline = time.monotonic() + 60
-        while _records(out) < 10 and time.monotonic() < deadline:
-            time.sleep(POLL)
-        busy = {w: len(keys) for w, keys in client.processing().items() if keys}
-        victim = max(busy, key=busy.__getitem__) if busy else next(iter(before))
-        killed.append((victim, before[victim], busy.get(victim, 0)))
-        os.kill(before[victim], signal.SIGKILL)
-
-    killer = threading.Thread(target=kill_one)
-    killer.start()
-    try:
+    with killing_the_busiest_worker(cluster.client, lambda: _records(out) >= 10) as killed:
         summary = build_map(load_arm("human-left"), MANY, out, cluster=cluster, progress=False)
-    finally:
-        killer.join()
-    ((_, pid, tasks),) = killed
-    assert tasks > 0, "the killed worker held no task"
-    assert not psutil.pid_exists(pid) or psutil.Process(pid).status() == psutil.STATUS_ZOMBIE
+    assert_one_busy_worker_died(killed)
     assert summary.chunks_computed == 125 and _records(out) == 125
     _same_map(many_reference, out)
