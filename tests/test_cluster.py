@@ -21,10 +21,10 @@ from pathlib import Path
 import dask
 import numpy as np
 import psutil
-import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 from cluster_faults import POLL, assert_one_busy_worker_died, killing_the_busiest_worker
+from sweep_checks import same_rows
 
 import arm_ik
 from arm_ik import exceptions
@@ -33,7 +33,7 @@ from arm_ik.cluster import IN_PROCESS, SCHEDULER_ENV, ClusterSpec, Executor
 from arm_ik.exceptions import ClusterError, InvalidInputError, SweepError
 from arm_ik.sweep import integrity
 from arm_ik.sweep.config import SweepConfig
-from arm_ik.sweep.run import TIME_COLUMNS, run_sweep
+from arm_ik.sweep.run import run_sweep
 
 ARM_IK = str(Path(sys.executable).with_name("arm-ik"))
 MIXED = SweepConfig(model="human-left", solvers=("paper", "analytic", "dls"), samples=150,
@@ -47,24 +47,14 @@ QUICK = ["--solvers", "analytic", "--targets", "joint", "--samples", "120", "--p
          "--no-plots", "--no-progress"]  # fmt: skip
 
 
-def _same_rows(a: pa.Table, b: pa.Table) -> None:
-    assert a.column_names == b.column_names
-    assert a.num_rows == b.num_rows
-    for name in a.column_names:
-        if name in TIME_COLUMNS:
-            continue
-        x, y = (t.column(name).to_numpy(zero_copy_only=False) for t in (a, b))
-        assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), f"column {name=} differs"
-
-
 def _same_store(a: Path, b: Path) -> None:
     """Two sweep directories hold the same parts, targets and results, times aside."""
     names = sorted(p.name for p in (a / "parts").glob("*.parquet"))
     assert names == sorted(p.name for p in (b / "parts").glob("*.parquet"))
     for name in names:
-        _same_rows(pq.read_table(a / "parts" / name), pq.read_table(b / "parts" / name))
+        same_rows(pq.read_table(a / "parts" / name), pq.read_table(b / "parts" / name))
     for name in ("targets.parquet", "results.parquet"):
-        _same_rows(pq.read_table(a / name), pq.read_table(b / name))
+        same_rows(pq.read_table(a / name), pq.read_table(b / name))
     assert not list(b.rglob(f"*{integrity.TMP_SUFFIX}")), "temporary files left"
 
 
@@ -188,7 +178,7 @@ def test_sweep_in_process_equals_sweep_on_two_workers(tmp_path: Path, cluster: E
     here = run_sweep(arm, MIXED, tmp_path / "here")
     lines: list[str] = []
     there = run_sweep(arm, MIXED, tmp_path / "there", cluster=cluster, report=lines.append)
-    _same_rows(here, there)
+    same_rows(here, there)
     _same_store(tmp_path / "here", tmp_path / "there")
     assert not lines, f"an open executor is used silently: {lines}"
     statuses = set(there.column("status").to_pylist())

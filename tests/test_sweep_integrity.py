@@ -16,6 +16,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+from sweep_checks import same_rows
 
 from arm_ik import Arm, load_arm
 from arm_ik.cli import main
@@ -23,7 +24,7 @@ from arm_ik.exceptions import InvalidInputError, OutputError, OutputInUseError, 
 from arm_ik.sweep import integrity
 from arm_ik.sweep.config import SWEEP_DLS_OPTIONS, SweepConfig, build_targets, sweep_meta
 from arm_ik.sweep.parts import part_fingerprint
-from arm_ik.sweep.run import TIME_COLUMNS, run_sweep
+from arm_ik.sweep.run import run_sweep
 
 ARM_IK = str(Path(sys.executable).with_name("arm-ik"))
 SMALL = ["--solvers", "analytic", "--targets", "joint", "--samples", "200", "--part-size", "50",
@@ -38,16 +39,6 @@ PARTS_BEFORE_SIGNAL = 4
 POLL = 0.02  # [s]
 FK_AGREEMENT = 1e-12
 """A joint target's stored q reaches it by FK to round-off [m]."""
-
-
-def _same_rows(a: pa.Table, b: pa.Table) -> None:
-    assert a.column_names == b.column_names
-    assert a.num_rows == b.num_rows
-    for name in a.column_names:
-        if name in TIME_COLUMNS:
-            continue
-        x, y = (t.column(name).to_numpy(zero_copy_only=False) for t in (a, b))
-        assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), f"column {name=} differs"
 
 
 def _err_lines(capsys: pytest.CaptureFixture[str]) -> list[str]:
@@ -194,7 +185,7 @@ def test_bad_part_is_recomputed_and_said(
     assert main(["sweep", *SMALL, "--out", str(out)]) == 0
     said = [line for line in _err_lines(capsys) if "recomputing" in line]
     assert len(said) == 1 and victim.name in said[0], said
-    _same_rows(pq.read_table(out / "results.parquet"), whole)
+    same_rows(pq.read_table(out / "results.parquet"), whole)
     assert integrity.read_parquet(victim, integrity.stored_fingerprint(victim) or "").valid
 
 
@@ -297,7 +288,7 @@ def test_identical_sweeps_are_identical(tmp_path: Path) -> None:
                          part_size=40)  # fmt: skip
     first = run_sweep(arm, config, tmp_path / "a")
     second = run_sweep(arm, config, tmp_path / "b")
-    _same_rows(first, second)
+    same_rows(first, second)
     status = set(first.column("status").to_pylist())
     assert "ok" in status and status - {"ok"}, f"{status=}: need failures for the caps to matter"
 
@@ -343,4 +334,4 @@ def test_sigint_and_sigkill_then_rerun_equal_an_uninterrupted_run(
     assert "recomputing" not in capsys.readouterr().err
     assert not list(out.rglob(f"*{integrity.TMP_SUFFIX}"))
     assert not (out / integrity.LOCK_NAME).exists()
-    _same_rows(pq.read_table(out / "results.parquet"), pq.read_table(reference / "results.parquet"))
+    same_rows(pq.read_table(out / "results.parquet"), pq.read_table(reference / "results.parquet"))
