@@ -32,6 +32,12 @@ def as_poses(targets: ArrayLike, name: str = "targets") -> tuple[NDArray[np.floa
         InvalidPoseError: a rotation that is not orthonormal with det +1, or a last row
             other than ``[0, 0, 0, 1]``; the message names the first bad index.
     """
+    if type(targets) is np.ndarray and targets.shape == (4, 4) and targets.dtype == np.float64:
+        # The one-pose call of a control loop: no conversion to check, the pose in floats.
+        if _one_is_pose(targets.tolist()):
+            one = targets.reshape(1, 4, 4).copy()
+            one.setflags(write=False)
+            return one, True
     expected = "shape (4, 4) or (N, 4, 4) with N >= 1"
     arr = np.array(real_array(targets, name, f"homogeneous transforms of {expected}"))
     single = arr.ndim == 2
@@ -60,15 +66,22 @@ def _one_is_pose(m: list[list[float]]) -> bool:
     Finite, ``|RᵀR − I|`` within :data:`ORTHONORMAL_TOLERANCE`, det > 0, last row
     ``[0, 0, 0, 1]``.
     """
-    if m[3] != [0.0, 0.0, 0.0, 1.0] or not all(math.isfinite(v) for row in m for v in row):
+    # A NaN or inf makes the sum non-finite (a finite pose whose sum overflows takes the
+    # batch check instead).
+    if m[3] != [0.0, 0.0, 0.0, 1.0] or not math.isfinite(sum(m[0] + m[1] + m[2])):
         return False
-    c = [[m[0][j], m[1][j], m[2][j]] for j in range(3)]  # columns
-    for i in range(3):
-        for j in range(i, 3):
-            dot = c[i][0] * c[j][0] + c[i][1] * c[j][1] + c[i][2] * c[j][2]
-            if not abs(dot - (1.0 if i == j else 0.0)) <= ORTHONORMAL_TOLERANCE:
-                return False
     (a, b, e), (d, f, g), (h, k, l_) = m[0][:3], m[1][:3], m[2][:3]
+    tol = ORTHONORMAL_TOLERANCE
+    # RᵀR − I entry by entry (the columns' dot products), then the determinant.
+    if not (
+        abs(a * a + d * d + h * h - 1.0) <= tol
+        and abs(b * b + f * f + k * k - 1.0) <= tol
+        and abs(e * e + g * g + l_ * l_ - 1.0) <= tol
+        and abs(a * b + d * f + h * k) <= tol
+        and abs(a * e + d * g + h * l_) <= tol
+        and abs(b * e + f * g + k * l_) <= tol
+    ):
+        return False
     return a * (f * l_ - g * k) - b * (d * l_ - g * h) + e * (d * k - f * h) > 0.0
 
 

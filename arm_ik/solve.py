@@ -135,6 +135,9 @@ class SolverSpec:
     description: str
     options: Mapping[str, Any]
     check: Callable[[Mapping[str, Any]], None] | None = None
+    judged: tuple[str, ...] = ()
+    """Which of the judge's tolerances (``position_tolerance``, ``orientation_tolerance``)
+    are among its options: :func:`solve` passes those on."""
 
     @classmethod
     def of(cls, name: str, function: SolverFunction, description: str) -> SolverSpec:
@@ -142,7 +145,9 @@ class SolverSpec:
         params = inspect.signature(function).parameters.values()
         options = {p.name: p.default for p in params if p.kind is inspect.Parameter.KEYWORD_ONLY}
         check = getattr(inspect.getmodule(function), "check_options", None)
-        return cls(name, function, description, options, check if callable(check) else None)
+        judged = tuple(n for n in ("position_tolerance", "orientation_tolerance") if n in options)
+        return cls(name, function, description, options, check if callable(check) else None,
+                   judged)  # fmt: skip
 
 
 def solver_spec(method: str) -> SolverSpec:
@@ -151,12 +156,20 @@ def solver_spec(method: str) -> SolverSpec:
     Raises:
         UnknownSolverError: nothing is registered under that name.
     """
-    # The registry imports every solver module, and those import this one: look it up late.
-    from arm_ik.solvers import SOLVERS
+    if not _REGISTRY:
+        # The registry imports every solver module, and those import this one: look it up
+        # late, once (the dict itself, so later registrations are seen).
+        from arm_ik.solvers import SOLVERS
 
-    if not isinstance(method, str) or method not in SOLVERS:
-        raise UnknownSolverError(str(method), list(SOLVERS))
-    return SOLVERS[method]
+        _REGISTRY.append(SOLVERS)
+    solvers = _REGISTRY[0]
+    spec = solvers.get(method) if isinstance(method, str) else None
+    if spec is None:
+        raise UnknownSolverError(str(method), list(solvers))
+    return spec
+
+
+_REGISTRY: list[dict[str, SolverSpec]] = []
 
 
 def judge(
@@ -193,10 +206,9 @@ def judge(
     n = targets.shape[0]
     if n == 1:
         lone = None if solver_status is None else str(np.asarray(solver_status).reshape(-1)[0])
-        one = _judge_one(root, targets[0], q_arr[0], lone, position_tolerance,
-                         orientation_tolerance)  # fmt: skip
-        return (np.array([one[0]]), np.array([one[1]]), np.array([one[2]]),
-                np.array([one[3]]))  # fmt: skip
+        ok, why, pos_1, ori_1 = _judge_one(root, targets[0], q_arr[0], lone, position_tolerance,
+                                           orientation_tolerance)  # fmt: skip
+        return np.array([ok]), np.array([why]), np.array([pos_1]), np.array([ori_1])
     has_q = np.isfinite(q_arr).all(axis=1)
     if has_q.all():
         reached = root.fk(q_arr)
@@ -231,24 +243,34 @@ def _judge_one(
     rounding (``tests/test_pose_and_solve.py``).
     """
     qs = q.tolist()
-    if not all(math.isfinite(v) for v in qs):
+    if not math.isfinite(sum(qs)):  # NaN or inf somewhere (seven angles never overflow)
         success, why, pos, ori = False, STATUS_NO_SOLUTION, math.inf, math.inf
     else:
         # q is finite and (7,), and ``root`` has no base: Pinocchio directly, without
         # Arm.fk's input checks (a third of this function's time).
         model, data = root.model, root.data
         pin.forwardKinematics(model, data, q)
-        r = pin.updateFramePlacement(model, data, root.tip_frame_id).homogeneous.tolist()
-        t = target.tolist()
-        pos = math.hypot(r[0][3] - t[0][3], r[1][3] - t[1][3], r[2][3] - t[2][3])
-        # R_targetᵀ R_reached
-        m = [[t[0][i] * r[0][j] + t[1][i] * r[1][j] + t[2][i] * r[2][j] for j in range(3)]
-             for i in range(3)]  # fmt: skip
-        sin = 0.5 * math.hypot(m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1])
-        ori = math.atan2(sin, 0.5 * (m[0][0] + m[1][1] + m[2][2] - 1.0))
-        lower, upper = root.lower.tolist(), root.upper.tolist()
-        in_limits = all(lo - LIMIT_TOLERANCE <= v <= hi + LIMIT_TOLERANCE
-                        for v, lo, hi in zip(qs, lower, upper, strict=True))  # fmt: skip
+        tip = pin.updateFramePlacement(model, data, root.tip_frame_id)
+        (r0, r1, r2, _) = tip.homogeneous.tolist()
+        (t0, t1, t2, _) = target.tolist()
+        pos = math.hypot(r0[3] - t0[3], r1[3] - t1[3], r2[3] - t2[3])
+        # M = R_targetᵀ R_reached, M[i][j] = Σ_k t_k[i] r_k[j]: the angle from its trace and
+        # its antisymmetric part.
+        (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = t0[:3], t1[:3], t2[:3]
+        (x0, x1, x2), (y0, y1, y2), (z0, z1, z2) = r0[:3], r1[:3], r2[:3]
+        trace = ((a0 * x0 + b0 * y0 + c0 * z0) + (a1 * x1 + b1 * y1 + c1 * z1)
+                 + (a2 * x2 + b2 * y2 + c2 * z2))  # fmt: skip
+        sin = 0.5 * math.hypot(
+            (a2 * x1 + b2 * y1 + c2 * z1) - (a1 * x2 + b1 * y2 + c1 * z2),
+            (a0 * x2 + b0 * y2 + c0 * z2) - (a2 * x0 + b2 * y0 + c2 * z0),
+            (a1 * x0 + b1 * y0 + c1 * z0) - (a0 * x1 + b0 * y1 + c0 * z1),
+        )
+        ori = math.atan2(sin, 0.5 * (trace - 1.0))
+        in_limits = True
+        for v, lo, hi in zip(qs, root.lower.tolist(), root.upper.tolist(), strict=True):
+            if not lo - LIMIT_TOLERANCE <= v <= hi + LIMIT_TOLERANCE:
+                in_limits = False
+                break
         success = in_limits and pos <= position_tolerance and ori <= orientation_tolerance
         why = STATUS_INACCURATE if in_limits else STATUS_JOINT_LIMITS
     if success:
@@ -258,6 +280,8 @@ def _judge_one(
 
 def check_tolerance(name: str, value: object) -> float:
     """``value`` as a positive finite float, or :class:`InvalidInputError` naming ``name``."""
+    if type(value) is float and 0.0 < value < math.inf:
+        return value
     if (
         isinstance(value, bool)
         or not isinstance(value, numbers.Real)
@@ -340,24 +364,31 @@ def solve(
     if options:  # names and values; nothing to check without any
         check_solver_options(method, options)
     # A solver that takes the judge's tolerances (to aim its closest configuration) gets them.
-    judged = {"position_tolerance": position_tolerance,
-              "orientation_tolerance": orientation_tolerance}  # fmt: skip
-    options = {**{k: v for k, v in judged.items() if k in spec.options}, **options}
+    tolerances = {"position_tolerance": position_tolerance,
+                  "orientation_tolerance": orientation_tolerance}  # fmt: skip
+    options = {**{k: tolerances[k] for k in spec.judged}, **options}
     poses, _ = as_poses(targets)
     root, poses_root = arm.in_root(), arm.to_root(poses)
     start = time.perf_counter()
     raw = spec.function(root, poses_root, **options)
     elapsed = time.perf_counter() - start
     _check_raw(method, raw, poses.shape[0])
-    success, status, pos, ori = judge(
-        root, poses_root, raw.q, raw.status,
-        position_tolerance=position_tolerance, orientation_tolerance=orientation_tolerance,
-    )  # fmt: skip
+    q = readonly(np.array(raw.q, dtype=np.float64))
+    if q.shape[0] == 1:  # judge() of one target, without its wrapping
+        ok, why, pos_1, ori_1 = _judge_one(root, poses_root[0], q[0], str(raw.status[0]),
+                                           position_tolerance, orientation_tolerance)  # fmt: skip
+        success, status = np.array([ok]), np.array([why])
+        pos, ori = np.array([pos_1]), np.array([ori_1])
+    else:
+        success, status, pos, ori = judge(
+            root, poses_root, q, raw.status,
+            position_tolerance=position_tolerance, orientation_tolerance=orientation_tolerance,
+        )  # fmt: skip
     details = {k: readonly(np.asarray(v)) for k, v in raw.details.items()}
     details["wall_time"] = readonly(np.array(elapsed))
     return IKResult(
         method=method,
-        q=readonly(np.array(raw.q, dtype=np.float64)),
+        q=q,
         success=readonly(success),
         status=readonly(status),
         position_error=readonly(pos),
@@ -372,8 +403,9 @@ def _check_raw(method: str, raw: object, n: int) -> None:
     """A solver's answer must be a :class:`RawSolution` with a leading N axis everywhere."""
     if not isinstance(raw, RawSolution):
         raise ArmIKError(f"solver '{method}' returned a {type(raw).__name__}, not a RawSolution")
-    shapes = {"q": (n, 7), "status": (n,), "solve_time": (n,), "iterations": (n,)}
-    for name, shape in shapes.items():
-        got = np.shape(getattr(raw, name))
+    for name, shape in (("q", (n, 7)), ("status", (n,)), ("solve_time", (n,)),
+                        ("iterations", (n,))):  # fmt: skip
+        value = getattr(raw, name)
+        got = value.shape if type(value) is np.ndarray else np.shape(value)
         if got != shape:
             raise ArmIKError(f"solver '{method}' returned {name} of shape {got}, not {shape}")

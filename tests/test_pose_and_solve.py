@@ -134,4 +134,16 @@ def test_one_pose_paths_equal_the_batch_ones(paper_arm: Arm, oracle: str) -> Non
             as_poses(bad)
     fine = np.eye(4)
     fine[:3, :3] = pin.exp3(np.array([0.3, -1.2, 2.0]))
-    assert np.array_equal(as_poses(fine)[0][0], fine)
+    got, single = as_poses(fine)
+    assert single and got.shape == (1, 4, 4) and np.array_equal(got[0], fine)
+    assert not got.flags.writeable and not np.shares_memory(got, fine)
+    for value in (np.nan, np.inf):
+        bad = fine.copy()
+        bad[1, 2] = value
+        with pytest.raises(InvalidInputError, match="finite"):
+            as_poses(bad)
+    # Translations whose sum overflows are finite: the one-pose check hands them to the batch.
+    far = fine.copy()
+    far[:3, 3] = [1e308, 1e308, 0.0]
+    assert np.array_equal(as_poses(far)[0][0], far)
+    assert np.array_equal(as_poses(np.eye(4, dtype=int))[0][0], np.eye(4))

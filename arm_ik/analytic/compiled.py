@@ -132,9 +132,10 @@ def _pack(geom: SRSGeometry) -> ArmConstants:
 
 def arm_constants(arm: Arm) -> ArmConstants:
     """The kernels' constants of ``arm``, packed once and cached on the arm."""
-    if arm not in _CACHE:
-        _CACHE[arm] = _pack(srs_geometry(arm))
-    return _CACHE[arm]
+    cached = _CACHE.get(arm)
+    if cached is None:
+        cached = _CACHE[arm] = _pack(srs_geometry(arm))
+    return cached
 
 
 def thread_count(n: int, threads: int | None) -> int:

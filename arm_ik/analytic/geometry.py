@@ -266,8 +266,9 @@ def srs_geometry(arm: Arm) -> SRSGeometry:
             :data:`SRS_TOLERANCE`, consecutive axes are parallel, or the elbow cannot change
             the shoulder–wrist distance.
     """
-    if arm in _CACHE:
-        return _CACHE[arm]
+    cached = _CACHE.get(arm)
+    if cached is not None:
+        return cached
     axes, points, tip = _home_axes(arm)
     s = _meeting_point(arm, axes, points, (0, 1, 2), arm.shoulder_centre)
     w0 = _meeting_point(arm, axes, points, (4, 5, 6))

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from arm_ik.analytic import compiled
 from arm_ik.analytic.branches import angles, assemble, evaluate, violation
 from arm_ik.analytic.feasible import (
     BLOCK_SIZE,
@@ -262,12 +263,10 @@ def solve_analytic(
         if arr.shape[0] not in (1, n):
             raise InvalidInputError("seed", f"shape (7,) or ({n}, 7)", f"shape {arr.shape}")
         seeds = np.broadcast_to(arr, (n, 7))
-    geom = srs_geometry(arm)
     if backend == "compiled":
-        from arm_ik.analytic import compiled
-
         q, code, phi, branch = compiled.solve(arm, targets, seeds, position_tolerance, threads)
     else:
+        geom = srs_geometry(arm)
         q = np.empty((n, 7))
         code = np.empty(n, dtype=np.int8)
         phi = np.empty(n)
