@@ -206,9 +206,10 @@ def judge(
     n = targets.shape[0]
     if n == 1:
         lone = None if solver_status is None else str(np.asarray(solver_status).reshape(-1)[0])
-        ok, why, pos_1, ori_1 = _judge_one(root, targets[0], q_arr[0], lone, position_tolerance,
-                                           orientation_tolerance)  # fmt: skip
-        return np.array([ok]), np.array([why]), np.array([pos_1]), np.array([ori_1])
+        one = _judge_one(root, targets[0], q_arr[0], lone, position_tolerance,
+                         orientation_tolerance)  # fmt: skip
+        ok_1, why_1, pos_1, ori_1 = one
+        return np.array([ok_1]), np.array([why_1]), np.array([pos_1]), np.array([ori_1])
     has_q = np.isfinite(q_arr).all(axis=1)
     if has_q.all():
         reached = root.fk(q_arr)
@@ -375,9 +376,10 @@ def solve(
     _check_raw(method, raw, poses.shape[0])
     q = readonly(np.array(raw.q, dtype=np.float64))
     if q.shape[0] == 1:  # judge() of one target, without its wrapping
-        ok, why, pos_1, ori_1 = _judge_one(root, poses_root[0], q[0], str(raw.status[0]),
-                                           position_tolerance, orientation_tolerance)  # fmt: skip
-        success, status = np.array([ok]), np.array([why])
+        one = _judge_one(root, poses_root[0], q[0], str(raw.status[0]), position_tolerance,
+                         orientation_tolerance)  # fmt: skip
+        ok_1, why_1, pos_1, ori_1 = one
+        success, status = np.array([ok_1]), np.array([why_1])
         pos, ori = np.array([pos_1]), np.array([ori_1])
     else:
         success, status, pos, ori = judge(

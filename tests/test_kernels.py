@@ -267,6 +267,21 @@ def test_solver_object_gives_solve_s_answer() -> None:
         ik(np.eye(3))
     with pytest.raises(arm_ik.InvalidInputError, match="seed"):
         ik(targets[0], seed=np.zeros(6))
+    for value in (np.nan, np.inf):
+        bad = targets[0].copy()
+        bad[2, 1] = value
+        with pytest.raises(arm_ik.InvalidInputError, match=r"pose.*NaN or inf"):
+            ik(bad)
+        seed = q[0].copy()
+        seed[5] = value
+        with pytest.raises(arm_ik.InvalidInputError, match=r"seed.*NaN or inf"):
+            ik(targets[0], seed=seed)
+        assert ik(targets[0])[1]  # the Solver still works after a refusal
+    rooted = load_arm("human-left")  # no base: the kernel itself refuses the pose
+    bad = rooted.fk(q[0])
+    bad[0, 3] = np.nan
+    with pytest.raises(arm_ik.InvalidInputError, match=r"pose.*NaN or inf"):
+        Solver(rooted)(bad)
 
 
 def test_backend_and_threads_are_checked(paper_arm: Arm) -> None:

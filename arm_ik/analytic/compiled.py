@@ -294,9 +294,11 @@ class Solver:
     ) -> tuple[NDArray[np.float64], bool]:
         """Solve one pose (4, 4); with ``seed`` (7,), the solution nearest it."""
         target = np.asarray(pose, dtype=np.float64)
-        if target.shape != (4, 4) or not np.isfinite(target).all():
+        if target.shape != (4, 4):
             raise InvalidInputError("pose", "a finite (4, 4) transform", f"shape {target.shape}")
         if self._base_inv is not None:
+            if not np.isfinite(target).all():  # before the product spreads (and warns of) it
+                raise InvalidInputError("pose", "a finite (4, 4) transform", "NaN or inf")
             target = self._base_inv @ target
         sd = self._zero if seed is None else np.asarray(seed, dtype=np.float64)
         if sd.shape != (7,):
@@ -316,6 +318,10 @@ class Solver:
             self._tolerance,
             q,
         )
+        if code < 0:  # the kernel's finiteness checks
+            name, what = ("pose", "a finite (4, 4) transform") if code == -1 else (
+                "seed", "finite joint angles [rad] of shape (7,)")  # fmt: skip
+            raise InvalidInputError(name, what, "NaN or inf")
         return q, code == 0
 
     def solve_many(self, poses: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:

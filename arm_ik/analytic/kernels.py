@@ -1245,8 +1245,17 @@ def solve_single(
     """:func:`solve_one` with its own workspace: the per-call entry of ``Solver``.
 
     (Handing a workspace tuple of ~35 arrays across the Python boundary costs more than
-    allocating it here.) Returns the code.
+    allocating it here.) Returns the code, or −1 for a pose and −2 for a used seed with a NaN
+    or inf (checked here: a numpy check from Python costs more than this whole loop).
     """
+    for i in range(4):
+        for j in range(4):
+            if not math.isfinite(pose[i, j]):
+                return -1
+    if use_seed:
+        for j in range(7):
+            if not math.isfinite(seed[j]):
+                return -2
     code, _, _ = solve_one(geo, jt, lim, eqs, neq, axes, pose, seed, use_seed, tolerance, q,
                            workspace())  # fmt: skip
     return code
