@@ -57,6 +57,26 @@ def _tasks(n: int, size: int) -> Iterator[slice]:
         yield slice(start, min(start + size, n))
 
 
+class _NoProgress:
+    def __enter__(self) -> _NoProgress:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def update(self, n: int) -> None:
+        return None
+
+
+def _progress(show: bool, total: int, description: str) -> Any:
+    """A tqdm bar in targets, or a stand-in that does nothing (a disabled bar costs ~9 µs)."""
+    if not show:
+        return _NoProgress()
+    from tqdm import tqdm  # only when shown: keeps ``import arm_ik`` light
+
+    return tqdm(total=total, desc=description, unit="target")
+
+
 def map_targets(
     arm: Arm,
     fn: TaskFunction,
@@ -96,16 +116,18 @@ def map_targets(
         raise InvalidInputError("task_size", "a positive integer", repr(task_size))
     n = targets.shape[0]
     indices = np.arange(n, dtype=np.int64)
+    if n <= task_size and not progress and isinstance(cluster, ClusterSpec) and (
+        cluster.in_process
+    ):  # fmt: skip
+        # One task here (a target per call): the task itself, without the executor's machinery.
+        return fn(arm, targets, q0, indices, **payload)
     slices = list(_tasks(n, int(task_size)))
-    from tqdm import tqdm  # only when solving: keeps ``import arm_ik`` light
-
     parts: list[dict[str, NDArray[Any]] | None] = [None] * len(slices)
-    with open_executor(cluster) as executor:
+    with open_executor(cluster) as executor, _progress(progress, n, description) as bar:
         ref = arm_ref(arm, executor)
         tasks = ((fn, ref, targets[s], q0[s], indices[s], payload) for s in slices)
-        with tqdm(total=n, desc=description, unit="target", disable=not progress) as bar:
-            for i, out in executor.run(_run_task, tasks, name="targets"):
-                parts[i] = out
-                bar.update(slices[i].stop - slices[i].start)
+        for i, out in executor.run(_run_task, tasks, name="targets"):
+            parts[i] = out
+            bar.update(slices[i].stop - slices[i].start)
     done = [p for p in parts if p is not None]
     return {key: np.concatenate([p[key] for p in done]) for key in done[0]}

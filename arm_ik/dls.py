@@ -44,7 +44,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from arm_ik.batch import map_targets, target_rng
-from arm_ik.cluster import ClusterSpec, Executor
+from arm_ik.cluster import IN_PROCESS, ClusterSpec, Executor
 from arm_ik.dh import real_array
 from arm_ik.exceptions import InvalidInputError
 from arm_ik.model import Arm
@@ -151,7 +151,8 @@ def dls_options(preset: str = "tuned", **overrides: Any) -> DLSOptions:
     if unknown:
         raise InvalidInputError("options", f"DLS options among {sorted(fields)}", str(unknown))
     given = {k: v for k, v in overrides.items() if v is not None}
-    return dataclasses.replace(PRESETS[preset], **given)
+    # The presets are checked once, when built: re-checking them costs ~10 µs a call.
+    return dataclasses.replace(PRESETS[preset], **given) if given else PRESETS[preset]
 
 
 def check_options(options: Mapping[str, Any]) -> None:
@@ -182,7 +183,7 @@ def _cluster(workers: int, cluster: ClusterSpec | Executor | None) -> ClusterSpe
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         raise InvalidInputError("workers", "a positive integer", repr(workers))
     if cluster is None:
-        return ClusterSpec(workers=int(workers))
+        return IN_PROCESS if workers == 1 else ClusterSpec(workers=int(workers))
     if not isinstance(cluster, (ClusterSpec, Executor)):
         raise InvalidInputError("cluster", "an arm_ik.cluster.ClusterSpec or Executor, or None",
                                 repr(cluster))  # fmt: skip
@@ -263,10 +264,12 @@ def _freeze_blocked(
 
 
 def _solve_one(
-    arm: Arm, target: pin.SE3, q_start: NDArray[np.float64], opts: DLSOptions,
-    rng: np.random.Generator,
+    arm: Arm, target: pin.SE3, q_start: NDArray[np.float64], opts: DLSOptions, index: int,
 ) -> tuple[NDArray[np.float64], str, int, int, float]:  # fmt: skip
-    """One target: attempts from ``q_start`` then random restarts.
+    """One target (number ``index``): attempts from ``q_start`` then random restarts.
+
+    The restarts draw from :func:`~arm_ik.batch.target_rng` of ``(rng_seed, index)``, made at
+    the first restart (it costs ~9 µs, as much as a few steps).
 
     Returns:
         ``(best q, status, steps taken, attempts, best ‖e‖)``.
@@ -282,8 +285,10 @@ def _solve_one(
     q = limits.project(q_start) if clip else q_start.copy()
     best_q, best_err = q.copy(), math.inf
     steps, ended = 0, STATUS_MAX_ITERATIONS
+    rng = None
     for attempt in range(1, opts.restarts + 2):
         if attempt > 1:
+            rng = target_rng(opts.rng_seed, index) if rng is None else rng
             q = rng.uniform(limits.lower, limits.upper)
         mark_err, mark_i = math.inf, 0
         for i in range(opts.max_iterations + 1):
@@ -333,8 +338,7 @@ def _solve_task(
     }  # fmt: skip
     for k in range(n):
         start = time.perf_counter()
-        result = _solve_one(arm, pin.SE3(targets[k]), q0[k], options,
-                            target_rng(options.rng_seed, int(indices[k])))  # fmt: skip
+        result = _solve_one(arm, pin.SE3(targets[k]), q0[k], options, int(indices[k]))
         out["solve_time"][k] = time.perf_counter() - start
         out["q"][k], out["status"][k], out["iterations"][k], out["attempts"][k], out["error"][k] = (
             result

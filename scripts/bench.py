@@ -11,8 +11,10 @@ The goals of issue 13, each printed with its figure and its goal:
   ``framesForwardKinematics`` call from Python (goal <= 1);
 * (d) ``swivel_partition`` (the exact feasible swivels, as arrays) per random pose, most out of
   reach (goal <= 2 µs), and ``feasible_swivels`` (a ``SwivelSet`` object per pose);
-* (e) ``solve(method="dls")`` one pose per call: the share of the call outside the solver
-  (goal <= 10 %);
+* (e) ``solve(method="dls")`` one pose per call: the share of the call outside the solver's
+  own iterations — the time the DLS loop reports for the target (``solve_time``), so the
+  wrapping inside ``solve_dls`` (options, seeds, task runner) counts as outside — and, beside
+  it, the share outside the registered solver function alone (goal <= 10 %);
 * cold start: in a fresh process, ``import arm_ik`` + ``load_arm`` + the first solve with a warm
   numba cache (goal <= 1 s), and with an empty one (the compile time).
 
@@ -253,19 +255,21 @@ def goal_d(arm: arm_ik.Arm, n: int, repeat: int) -> None:
 
 def goal_e(arm: arm_ik.Arm, targets: np.ndarray, repeat: int) -> None:
     n = min(len(targets), N_DLS)
-    outside = []
-    calls = []
+    outside, around, calls = [], [], []
     for _ in range(repeat):
         for i in range(n):
             start = time.perf_counter()
             res = arm_ik.solve(arm, targets[i], "dls")
             total = time.perf_counter() - start
             calls.append(total)
-            outside.append(total - float(res.details["wall_time"]))
-    call, out = float(np.median(calls)), float(np.median(outside))
+            outside.append(total - float(res.solve_time[0]))
+            around.append(total - float(res.details["wall_time"]))
+    call, out, wrap = (float(np.median(v)) for v in (calls, outside, around))
     _line('solve(method="dls"), one pose per call', f"{call * 1e6:.1f} µs")
-    _line("(e) share of the call outside the solver", f"{100 * out / call:.1f} %",
+    _line("(e) share of the call outside the DLS iterations", f"{100 * out / call:.1f} %",
           f"goal <= 10 % ({out * 1e6:.1f} µs)")  # fmt: skip
+    _line("    share outside the solver function (solve() alone)", f"{100 * wrap / call:.1f} %",
+          f"({wrap * 1e6:.1f} µs)")  # fmt: skip
 
 
 _COLD = """
