@@ -206,10 +206,8 @@ def judge(
     n = targets.shape[0]
     if n == 1:
         lone = None if solver_status is None else str(np.asarray(solver_status).reshape(-1)[0])
-        one = _judge_one(root, targets[0], q_arr[0], lone, position_tolerance,
-                         orientation_tolerance)  # fmt: skip
-        ok_1, why_1, pos_1, ori_1 = one
-        return np.array([ok_1]), np.array([why_1]), np.array([pos_1]), np.array([ori_1])
+        return _arrays_of_one(_judge_one(root, targets[0], q_arr[0], lone, position_tolerance,
+                                         orientation_tolerance))  # fmt: skip
     has_q = np.isfinite(q_arr).all(axis=1)
     if has_q.all():
         reached = root.fk(q_arr)
@@ -244,7 +242,7 @@ def _judge_one(
     rounding (``tests/test_pose_and_solve.py``).
     """
     qs = q.tolist()
-    if not math.isfinite(sum(qs)):  # NaN or inf somewhere (seven angles never overflow)
+    if not math.isfinite(sum(qs)) and not all(map(math.isfinite, qs)):  # a NaN or inf
         success, why, pos, ori = False, STATUS_NO_SOLUTION, math.inf, math.inf
     else:
         # q is finite and (7,), and ``root`` has no base: Pinocchio directly, without
@@ -277,6 +275,13 @@ def _judge_one(
     if success:
         return True, STATUS_OK, pos, ori
     return False, why if given in (None, STATUS_OK) else str(given), pos, ori
+
+
+def _arrays_of_one(
+    one: tuple[bool, str, float, float],
+) -> tuple[NDArray[np.bool_], NDArray[np.str_], NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`_judge_one`'s verdict as :func:`judge`'s arrays of shape (1,)."""
+    return np.array([one[0]]), np.array([one[1]]), np.array([one[2]]), np.array([one[3]])
 
 
 def check_tolerance(name: str, value: object) -> float:
@@ -376,11 +381,9 @@ def solve(
     _check_raw(method, raw, poses.shape[0])
     q = readonly(np.array(raw.q, dtype=np.float64))
     if q.shape[0] == 1:  # judge() of one target, without its wrapping
-        one = _judge_one(root, poses_root[0], q[0], str(raw.status[0]), position_tolerance,
-                         orientation_tolerance)  # fmt: skip
-        ok_1, why_1, pos_1, ori_1 = one
-        success, status = np.array([ok_1]), np.array([why_1])
-        pos, ori = np.array([pos_1]), np.array([ori_1])
+        success, status, pos, ori = _arrays_of_one(_judge_one(
+            root, poses_root[0], q[0], str(raw.status[0]), position_tolerance,
+            orientation_tolerance))  # fmt: skip
     else:
         success, status, pos, ori = judge(
             root, poses_root, q, raw.status,

@@ -121,6 +121,7 @@ def test_one_pose_paths_equal_the_batch_ones(paper_arm: Arm, oracle: str) -> Non
     answer = q + rng.normal(0.0, 1e-5, q.shape) * (rng.uniform(size=(40, 1)) < 0.5)
     answer[::7] = np.nan
     answer[3::9, 3] = paper_arm.upper[3] + 1e-3
+    answer[5, 2:4] = 1e308  # finite, but its sum overflows: out of limits, not "no q"
     batch = solve(paper_arm, targets, method=oracle, q=answer)
     for i in range(40):
         one = solve(paper_arm, targets[i], method=oracle, q=answer[i : i + 1])
