@@ -92,6 +92,25 @@ def test_paper_paths_that_once_jumped_are_followed_continuously(
     assert res.position_error.max() < 1e-12 and res.orientation_error.max() < 1e-12
 
 
+@pytest.mark.parametrize(
+    ("seed", "why"),
+    [(56, "at 16 states: a 1.574 rad reconfiguration at step 45"),
+     (107, "at 16 states: a 1.524 rad reconfiguration at step 130"),
+     (154, "at 16 states: 1.58x the generating path's largest step, at the last step")],
+)  # fmt: skip
+def test_paper_paths_lost_to_pruning_at_16_states_are_followed(
+    arms: dict, seed: int, why: str
+) -> None:
+    # Random paper-arm paths of the benchmark (200 frames) that the search lost by pruning when
+    # it kept 16 states per frame; the default of 32 follows them (search.MAX_STATES).
+    arm = arms["paper"]
+    path = _path(arm, seed, 200)
+    res = track(arm, path.poses, q0=path.q[0])
+    assert res.success.all() and res.reconfigurations.size == 0, f"{seed=}: {why}"
+    assert res.max_step <= GOAL_RATIO * path.max_step, f"{seed=} {res.max_step=}: {why}"
+    assert res.joint_step.max() <= 0.1, f"{seed=}: {why}"
+
+
 def test_a_path_through_a_singular_window_changes_label_continuously(arms: dict) -> None:
     # Paper seed 92 (bench, 200 frames) passes 0.26° from the shoulder's alignment at frame 7;
     # its branch label swaps 1 -> 3 at frame 8 and the joints turn ~1 rad per mrad of swivel.
