@@ -26,7 +26,7 @@ Usage::
     .venv/bin/python scripts/bench_track.py                     # 200 paths × 200 frames × 3 arms
     .venv/bin/python scripts/bench_track.py --paths 20 --arms human-left --json out.json
     .venv/bin/python scripts/bench_track.py --paths 50 --solvers track --against main
-    .venv/bin/python scripts/bench_track.py --solvers track --max-states 32
+    .venv/bin/python scripts/bench_track.py --solvers track --max-states 16   # the old default
 """
 
 from __future__ import annotations
