@@ -1,8 +1,9 @@
 """Trajectory IK on random smooth joint paths: ``arm_ik.track`` against sequential baselines.
 
 For each arm (paper, human-left, human-right): ``--paths`` random smooth in-limit joint paths of
-``--frames`` frames (:func:`arm_ik.trajectory.random_joint_path`, seeds 0, 1, ...), their FK as
-the hand path, and three solvers, each given the generating path's first configuration:
+``--frames`` frames (:func:`arm_ik.trajectory.random_joint_path`, seeds ``--first-seed``, +1,
+...: 0 by default, the benchmark's paths; e.g. 200 for paths no setting was tuned on), their FK
+as the hand path, and three solvers, each given the generating path's first configuration:
 
 * ``track``: :func:`arm_ik.track` with ``q0`` (objective ``"smooth"``);
 * ``dls``: ``solve(method="dls")`` frame by frame, tuned preset, seeded with the previous
@@ -168,7 +169,8 @@ def run_arm(name: str, args: argparse.Namespace, meter: Meter) -> dict[str, Any]
     arm_ik.track(arm, warm, **track_options)  # warm-up
     if reference:
         args.reference_track(arm, warm)
-    for seed in range(args.paths):
+    seeds = range(args.first_seed, args.first_seed + args.paths)
+    for seed in seeds:
         path = random_joint_path(arm, args.frames, np.random.default_rng(seed))
         q0 = path.q[0]
         gen_steps.append(path.max_step)
@@ -192,8 +194,9 @@ def run_arm(name: str, args: argparse.Namespace, meter: Meter) -> dict[str, Any]
                 start = time.perf_counter()
                 q, ok = sequential(arm, path.poses, q0, method, opts)
                 rows[solver].append(score(q, ok, path.max_step, time.perf_counter() - start))
-        if args.progress and (seed + 1) % max(1, args.paths // 10) == 0:
-            print(f"  {name}: {seed + 1}/{args.paths} paths", file=sys.stderr, flush=True)
+        done = seed - args.first_seed + 1
+        if args.progress and done % max(1, args.paths // 10) == 0:
+            print(f"  {name}: {done}/{args.paths} paths", file=sys.stderr, flush=True)
     frames = args.paths * args.frames
     out = {s: summarise(r) for s, r in rows.items()}
     out["generating"] = {"max_step_max": float(max(gen_steps)),
@@ -205,11 +208,13 @@ def run_arm(name: str, args: argparse.Namespace, meter: Meter) -> dict[str, Any]
             "solver_calls_per_frame": work["calls"] / frames,
             "time_in_exact_solver_us": 1e6 * work["time"] / frames,
             "time_outside_us": 1e6 * (work["wall"] - work["time"]) / frames,
-            "failing_paths": [i for i, r in enumerate(rows["track"]) if not r["goal"]],
+            "failing_paths": [
+                i for i, r in zip(seeds, rows["track"], strict=True) if not r["goal"]
+            ],
             "failing_ratios": [r["ratio"] for r in rows["track"] if not r["goal"]],
         }
     if reference:
-        out[reference]["failing_paths"] = [i for i, r in enumerate(rows[reference])
+        out[reference]["failing_paths"] = [i for i, r in zip(seeds, rows[reference], strict=True)
                                            if not r["goal"]]  # fmt: skip
     return out
 
@@ -251,6 +256,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--arms", default=",".join(ARMS))
     parser.add_argument("--paths", type=int, default=200)
+    parser.add_argument("--first-seed", type=int, default=0,
+                        help="seed of the first path (then first + 1, ...)")  # fmt: skip
     parser.add_argument("--frames", type=int, default=200)
     parser.add_argument("--solvers", default="track,dls,analytic-seed")
     parser.add_argument("--restarts", type=int, default=50, help="DLS restarts per frame")
@@ -265,7 +272,8 @@ def main(argv: list[str] | None = None) -> int:
     args.reference_track = load_reference(args.against) if args.against else None
     meter = Meter()
     states = "" if args.max_states is None else f"; track max_states={args.max_states}"
-    print(f"bench_track: {args.paths} paths × {args.frames} frames per arm; numpy "
+    print(f"bench_track: {args.paths} paths (seeds {args.first_seed}–"
+          f"{args.first_seed + args.paths - 1}) × {args.frames} frames per arm; numpy "
           f"{np.__version__}, arm-ik {arm_ik.__version__}{states}")  # fmt: skip
     results = {}
     for name in args.arms.split(","):
