@@ -96,13 +96,16 @@ def test_paper_paths_that_once_jumped_are_followed_continuously(
     ("seed", "why"),
     [(56, "at 16 states: a 1.574 rad reconfiguration at step 45"),
      (107, "at 16 states: a 1.524 rad reconfiguration at step 130"),
-     (154, "at 16 states: 1.58x the generating path's largest step, at the last step")],
+     (154, "at 16 states: 1.58x the generating path's largest step, at the last step"),
+     (191, "at 16 and 32 states: 1.94x at step 118, one family's band filled the budget"),
+     (236, "held out, at 32 states: 3.44x")],
 )  # fmt: skip
-def test_paper_paths_lost_to_pruning_at_16_states_are_followed(
+def test_paper_paths_lost_to_pruning_are_followed(
     arms: dict, seed: int, why: str
 ) -> None:
-    # Random paper-arm paths of the benchmark (200 frames) that the search lost by pruning when
-    # it kept 16 states per frame; the default of 32 follows them (search.MAX_STATES).
+    # Random paper-arm paths (200 frames; 236 is of the held-out seeds 200-399) that the search
+    # lost by pruning when it kept fewer states per frame; the default follows them
+    # (search.MAX_STATES).
     arm = arms["paper"]
     path = _path(arm, seed, 200)
     res = track(arm, path.poses, q0=path.q[0])

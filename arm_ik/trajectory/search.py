@@ -51,10 +51,12 @@ SHEET_WIDTH = 0.5
 """Width [rad] of the bins of the first angle of each spherical joint (joints 1 and 5) that
 also tell states apart: near a singularity, configurations a tiny swivel apart split those
 angles very differently (two sheets of one branch), and both must survive the pruning."""
-MAX_STATES = 32
-"""States kept per frame (the cheapest bins). 16 lost paper paths of ``scripts/bench_track.py``
-to pruning (``docs/trajectories.md``): a wide band of one family of states can fill the budget
-while a family that is dearer early and cheaper overall is dropped."""
+MAX_STATES = 40
+"""States kept per frame (the cheapest bins). 16 lost four paper paths of
+``scripts/bench_track.py`` to pruning and 32 one (``docs/trajectories.md``): a wide band of one
+family of states can fill the budget while a family that is dearer early and cheaper overall is
+dropped. 40 follows all 200 benchmark paths of each arm and the 200 held-out paper paths
+(seeds 200–399), where 32 lost one."""
 WINDOW_STATES = 4
 """States reached from window samples kept per frame besides the :data:`MAX_STATES` others."""
 WINDOW_NEAR = math.radians(10.0)

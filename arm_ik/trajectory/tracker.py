@@ -134,7 +134,7 @@ def track(
             human arms' head).
         spacing: largest swivel spacing [rad] of the samples inside a feasible piece.
         max_states: states the search keeps per frame (default
-            :data:`~arm_ik.trajectory.search.MAX_STATES`, 32; fewer is faster and may lose a
+            :data:`~arm_ik.trajectory.search.MAX_STATES`, 40; fewer is faster and may lose a
             continuous path to pruning, ``docs/trajectories.md``).
         position_tolerance: success tolerance [m] of the judge.
         orientation_tolerance: success tolerance [rad] of the judge.
