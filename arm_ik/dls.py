@@ -138,6 +138,9 @@ PRESETS: dict[str, DLSOptions] = {
 """Named option sets; ``"doc"`` is Pinocchio's example verbatim, ``"tuned"`` the default."""
 
 
+_OPTION_NAMES = frozenset(f.name for f in dataclasses.fields(DLSOptions))
+
+
 def dls_options(preset: str = "tuned", **overrides: Any) -> DLSOptions:
     """A preset with some fields replaced (``None`` values keep the preset's).
 
@@ -146,7 +149,7 @@ def dls_options(preset: str = "tuned", **overrides: Any) -> DLSOptions:
     """
     if not isinstance(preset, str) or preset not in PRESETS:
         raise InvalidInputError("preset", f"one of {sorted(PRESETS)}", repr(preset))
-    fields = {f.name for f in dataclasses.fields(DLSOptions)}
+    fields = _OPTION_NAMES
     unknown = sorted(set(overrides) - fields)
     if unknown:
         raise InvalidInputError("options", f"DLS options among {sorted(fields)}", str(unknown))
