@@ -12,7 +12,6 @@ from arm_ik.exceptions import InvalidInputError, InvalidPoseError
 
 ORTHONORMAL_TOLERANCE = 1e-6
 """Largest accepted ``|RᵀR − I|`` entry of a target rotation."""
-_EYE3 = np.eye(3)
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 
 
@@ -50,14 +49,34 @@ def as_poses(targets: ArrayLike, name: str = "targets") -> tuple[NDArray[np.floa
     if arr.shape[0] == 1 and _one_is_pose(arr[0].tolist()):
         arr.setflags(write=False)
         return arr, single
-    rot = arr[:, :3, :3]
-    gram = np.abs(np.matmul(np.swapaxes(rot, 1, 2), rot) - _EYE3).max(axis=(1, 2))
-    det = np.linalg.det(rot) if np.isfinite(gram).all() else np.zeros(len(arr))
+    gram, det = _gram_and_det(arr[:, :3, :3])
     good = (gram <= ORTHONORMAL_TOLERANCE) & (det > 0) & (arr[:, 3] == _LAST_ROW).all(axis=1)
     if not good.all():
         _diagnose(arr, gram, det, name)
     arr.setflags(write=False)
     return arr, single
+
+
+def _gram_and_det(
+    rot: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``max |RᵀR − I|`` and ``det R`` of rotations (N, 3, 3), entry by entry over the poses.
+
+    Written out on contiguous (N,) entries rather than as a batched matmul and a LAPACK
+    determinant, which cost ~0.3 µs per pose; a NaN or inf gives a NaN (compared False),
+    without warnings.
+    """
+    (a, b, e), (d, f, g), (h, k, l_) = np.ascontiguousarray(np.moveaxis(rot, 0, -1))
+    cols = ((a, d, h), (b, f, k), (e, g, l_))
+    with np.errstate(invalid="ignore", over="ignore"):
+        gram = np.zeros(rot.shape[0])
+        for i in range(3):
+            for j in range(i, 3):
+                (x0, x1, x2), (y0, y1, y2) = cols[i], cols[j]
+                dot = x0 * y0 + x1 * y1 + x2 * y2
+                np.maximum(gram, np.abs(dot - 1.0) if i == j else np.abs(dot), out=gram)
+        det = a * (f * l_ - g * k) - b * (d * l_ - g * h) + e * (d * k - f * h)
+    return gram, det
 
 
 def _one_is_pose(m: list[list[float]]) -> bool:
