@@ -1118,6 +1118,10 @@ def _pick(
     for e in range(2):
         if not ok_e[e]:
             continue
+        # Only valid branches can be picked, and with none valid only the first one counts:
+        # an elbow that cannot change the answer is not evaluated (half the pick's time).
+        if (mask != 0 and (mask >> (4 * e)) & 15 == 0) or (mask == 0 and first >= 0):
+            continue
         branches_at(jt, lim, ws, e, phi, LIMIT_TOL, False)
         for b in range(4):
             full = 4 * e + b
