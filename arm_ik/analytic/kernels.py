@@ -559,6 +559,8 @@ def _add_roots(k: float, c: float, s: float, out: np.ndarray, n: int) -> int:
     if not amp > 1e-14:
         return n
     x = -k / amp
+    if abs(x) > 1.0 + max(1e-12, TANGENT_TOL):
+        return n  # no root and no tangent point (most equations of a target): no atan2
     psi = math.atan2(s, c)
     if abs(x) <= 1.0 + 1e-12:
         half = math.acos(min(max(x, -1.0), 1.0))
