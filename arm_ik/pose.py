@@ -51,6 +51,7 @@ def as_poses(targets: ArrayLike, name: str = "targets") -> tuple[NDArray[np.floa
         return arr, single
     gram, det = _gram_and_det(arr[:, :3, :3])
     good = (gram <= ORTHONORMAL_TOLERANCE) & (det > 0) & (arr[:, 3] == _LAST_ROW).all(axis=1)
+    good &= np.isfinite(arr.reshape(-1, 16)).all(axis=1)  # the translations too
     if not good.all():
         _diagnose(arr, gram, det, name)
     arr.setflags(write=False)
@@ -111,7 +112,7 @@ def _diagnose(
     finite = np.isfinite(arr).all(axis=(1, 2))
     if not finite.all():
         raise InvalidInputError(name, "finite values", f"NaN or inf at index {np.argmin(finite)}")
-    bad_rot = (gram > ORTHONORMAL_TOLERANCE) | (det < 0)
+    bad_rot = ~(gram <= ORTHONORMAL_TOLERANCE) | ~(det > 0)  # a NaN (overflow) is bad too
     if bad_rot.any():
         i = int(np.argmax(bad_rot))
         raise InvalidPoseError(

@@ -21,6 +21,7 @@ their values by the solver module's ``check_options(options)`` when it defines o
 
 from __future__ import annotations
 
+import functools
 import inspect
 import math
 import numbers
@@ -135,9 +136,6 @@ class SolverSpec:
     description: str
     options: Mapping[str, Any]
     check: Callable[[Mapping[str, Any]], None] | None = None
-    judged: tuple[str, ...] = ()
-    """Which of the judge's tolerances (``position_tolerance``, ``orientation_tolerance``)
-    are among its options: :func:`solve` passes those on."""
 
     @classmethod
     def of(cls, name: str, function: SolverFunction, description: str) -> SolverSpec:
@@ -145,9 +143,13 @@ class SolverSpec:
         params = inspect.signature(function).parameters.values()
         options = {p.name: p.default for p in params if p.kind is inspect.Parameter.KEYWORD_ONLY}
         check = getattr(inspect.getmodule(function), "check_options", None)
-        judged = tuple(n for n in ("position_tolerance", "orientation_tolerance") if n in options)
-        return cls(name, function, description, options, check if callable(check) else None,
-                   judged)  # fmt: skip
+        return cls(name, function, description, options, check if callable(check) else None)
+
+    @functools.cached_property
+    def judged(self) -> tuple[str, ...]:
+        """The judge's tolerances among its options: :func:`solve` passes those on."""
+        return tuple(n for n in ("position_tolerance", "orientation_tolerance")
+                     if n in self.options)  # fmt: skip
 
 
 def solver_spec(method: str) -> SolverSpec:
@@ -205,7 +207,7 @@ def judge(
     q_arr = np.asarray(q, dtype=np.float64)
     n = targets.shape[0]
     if n == 1:
-        lone = None if solver_status is None else str(np.asarray(solver_status).reshape(-1)[0])
+        lone = None if solver_status is None else _text(np.asarray(solver_status).reshape(-1)[0])
         return _arrays_of_one(_judge_one(root, targets[0], q_arr[0], lone, position_tolerance,
                                          orientation_tolerance))  # fmt: skip
     has_q = np.isfinite(q_arr).all(axis=1)
@@ -275,6 +277,11 @@ def _judge_one(
     if success:
         return True, STATUS_OK, pos, ori
     return False, why if given in (None, STATUS_OK) else str(given), pos, ori
+
+
+def _text(status: object) -> str:
+    """A solver's status as the batch judge reads it (``astype(str)``: bytes decoded)."""
+    return status.decode() if isinstance(status, bytes) else str(status)
 
 
 def _arrays_of_one(
@@ -382,7 +389,7 @@ def solve(
     q = readonly(np.array(raw.q, dtype=np.float64))
     if q.shape[0] == 1:  # judge() of one target, without its wrapping
         success, status, pos, ori = _arrays_of_one(_judge_one(
-            root, poses_root[0], q[0], str(raw.status[0]), position_tolerance,
+            root, poses_root[0], q[0], _text(raw.status[0]), position_tolerance,
             orientation_tolerance))  # fmt: skip
     else:
         success, status, pos, ori = judge(

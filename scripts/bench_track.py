@@ -268,6 +268,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--against", default=None, metavar="REF",
                         help="also run track as at git revision REF, side by side")  # fmt: skip
     args = parser.parse_args(argv)
+    if args.first_seed < 0:
+        parser.error(f"--first-seed must be >= 0, got {args.first_seed}")
     args.solvers = args.solvers.split(",")
     args.reference_track = load_reference(args.against) if args.against else None
     meter = Meter()

@@ -17,6 +17,7 @@ from arm_ik import (
     solve,
 )
 from arm_ik.pose import as_poses, orientation_error, rotation_angle
+from arm_ik.solve import SolverSpec
 
 
 def _random_rotations(rng: np.random.Generator, n: int, angle: float | None = None) -> np.ndarray:
@@ -57,6 +58,27 @@ def test_as_poses_refuses(targets: np.ndarray, error: type, match: str) -> None:
         as_poses(targets)
 
 
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
+def test_as_poses_refuses_a_non_finite_translation(value: float) -> None:
+    # The batch check once looked only at the rotation and the last row: a NaN position went
+    # through, and the solvers returned NaN joint angles for it.
+    one = np.eye(4)
+    one[1, 3] = value
+    for targets, index in ((one, 0), (np.stack([np.eye(4), np.eye(4), one]), 2)):
+        with pytest.raises(InvalidInputError, match=f"NaN or inf at index {index}"):
+            as_poses(targets)
+
+
+def test_as_poses_names_an_overflowing_rotation() -> None:
+    # Finite entries whose dot products overflow with both signs give NaN, not inf: still the
+    # rotation's error, at its own index (not "last row" of another pose).
+    bad = np.eye(4)
+    bad[:2, :2] = [[1e200, 1e200], [-1e200, 1e200]]
+    for targets, index in ((bad, 0), (np.stack([np.eye(4), bad]), 1)):
+        with pytest.raises(InvalidPoseError, match=f"orthonormal.*at index {index}"):
+            as_poses(targets)
+
+
 @pytest.fixture
 def oracle() -> str:
     """A test-only solver returning the q it is told, to exercise the success rule."""
@@ -87,6 +109,39 @@ def test_success_rule(paper_arm: Arm, oracle: str, rng: np.random.Generator) -> 
     assert res.position_error[0] < 1e-14 and res.orientation_error[0] < 1e-14
     assert res.success_rate == pytest.approx(2 / 6)
     assert not res.q.flags.writeable
+
+
+def test_bytes_status_reads_the_same_for_one_target_and_a_batch(paper_arm: Arm) -> None:
+    @register_solver("_bytes", "test solver answering q_mid with a bytes status")
+    def _solve(arm: Arm, targets: np.ndarray) -> RawSolution:
+        n = targets.shape[0]
+        return RawSolution(q=np.tile(arm.q_mid + 1e-3, (n, 1)), status=np.full(n, b"stalled"),
+                           solve_time=np.zeros(n), iterations=np.zeros(n, int))  # fmt: skip
+
+    try:
+        targets = paper_arm.fk(np.tile(paper_arm.q_mid, (2, 1)))
+        one, batch = solve(paper_arm, targets[0], "_bytes"), solve(paper_arm, targets, "_bytes")
+        assert one.status.tolist() == ["stalled"] == batch.status.tolist()[:1]
+    finally:
+        del SOLVERS["_bytes"]
+
+
+def test_a_spec_built_directly_receives_the_judges_tolerances(paper_arm: Arm) -> None:
+    seen = {}
+
+    def _solve(arm: Arm, targets: np.ndarray, *, position_tolerance: float = 1.0) -> RawSolution:
+        seen["position_tolerance"] = position_tolerance
+        n = targets.shape[0]
+        return RawSolution(q=np.tile(arm.q_mid, (n, 1)), status=np.full(n, "ok"),
+                           solve_time=np.zeros(n), iterations=np.zeros(n, int))  # fmt: skip
+
+    SOLVERS["_direct"] = SolverSpec("_direct", _solve, "a spec not made by SolverSpec.of",
+                                    {"position_tolerance": 1.0})  # fmt: skip
+    try:
+        solve(paper_arm, paper_arm.fk(paper_arm.q_mid), "_direct", position_tolerance=3e-3)
+        assert seen == {"position_tolerance": 3e-3}
+    finally:
+        del SOLVERS["_direct"]
 
 
 def test_tolerance_keyword_tightens(paper_arm: Arm, oracle: str, rng: np.random.Generator) -> None:

@@ -100,9 +100,7 @@ def test_paper_paths_that_once_jumped_are_followed_continuously(
      (191, "at 16 and 32 states: 1.94x at step 118, one family's band filled the budget"),
      (236, "held out, at 32 states: 3.44x")],
 )  # fmt: skip
-def test_paper_paths_lost_to_pruning_are_followed(
-    arms: dict, seed: int, why: str
-) -> None:
+def test_paper_paths_lost_to_pruning_are_followed(arms: dict, seed: int, why: str) -> None:
     # Random paper-arm paths (200 frames; 236 is of the held-out seeds 200-399) that the search
     # lost by pruning when it kept fewer states per frame; the default follows them
     # (search.MAX_STATES).
