@@ -112,6 +112,20 @@ def test_paper_paths_lost_to_pruning_are_followed(arms: dict, seed: int, why: st
     assert res.joint_step.max() <= 0.1, f"{seed=}: {why}"
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="known miss: a bin collision near the shoulder's "
+    "alignment (docs/trajectories.md, held-out human seed 226)",
+)
+def test_held_out_human_seed_226_is_followed(arms: dict) -> None:
+    # Held-out human-left seed 226: track reconfigures at frame 42 (1.456 rad) while the
+    # generating path goes on; strict, so that a fix shows up here as an unexpected pass.
+    arm = arms["human-left"]
+    path = _path(arm, 226, 200)
+    res = track(arm, path.poses, q0=path.q[0])
+    assert res.reconfigurations.size == 0 and res.max_step <= GOAL_RATIO * path.max_step
+
+
 def test_a_path_through_a_singular_window_changes_label_continuously(arms: dict) -> None:
     # Paper seed 92 (bench, 200 frames) passes 0.26° from the shoulder's alignment at frame 7;
     # its branch label swaps 1 -> 3 at frame 8 and the joints turn ~1 rad per mrad of swivel.
