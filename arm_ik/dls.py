@@ -149,10 +149,10 @@ def dls_options(preset: str = "tuned", **overrides: Any) -> DLSOptions:
     """
     if not isinstance(preset, str) or preset not in PRESETS:
         raise InvalidInputError("preset", f"one of {sorted(PRESETS)}", repr(preset))
-    fields = _OPTION_NAMES
-    unknown = sorted(set(overrides) - fields)
+    unknown = sorted(set(overrides) - _OPTION_NAMES)
     if unknown:
-        raise InvalidInputError("options", f"DLS options among {sorted(fields)}", str(unknown))
+        raise InvalidInputError("options", f"DLS options among {sorted(_OPTION_NAMES)}",
+                                str(unknown))  # fmt: skip
     given = {k: v for k, v in overrides.items() if v is not None}
     # The presets are checked once, when built: re-checking them costs ~10 µs a call.
     return dataclasses.replace(PRESETS[preset], **given) if given else PRESETS[preset]

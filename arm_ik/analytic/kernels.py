@@ -1121,7 +1121,7 @@ def _pick(
         if not ok_e[e]:
             continue
         # Only valid branches can be picked, and with none valid only the first one counts:
-        # an elbow that cannot change the answer is not evaluated (half the pick's time).
+        # an elbow that cannot change the answer is not evaluated.
         if (mask != 0 and (mask >> (4 * e)) & 15 == 0) or (mask == 0 and first >= 0):
             continue
         branches_at(jt, lim, ws, e, phi, LIMIT_TOL, False)
