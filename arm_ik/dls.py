@@ -339,6 +339,11 @@ def _solve_task(
         "solve_time": np.empty(n), "iterations": np.empty(n, dtype=np.int64),
         "attempts": np.empty(n, dtype=np.int64), "error": np.empty(n),
     }  # fmt: skip
+    # The one-time imports of a process (SciPy's LAPACK ~0.3 s, numpy.random ~5 ms) happen
+    # here, not inside the first target's time budget.
+    _posv()
+    if options.restarts:
+        import numpy.random  # noqa: F401
     for k in range(n):
         start = time.perf_counter()
         result = _solve_one(arm, pin.SE3(targets[k]), q0[k], options, int(indices[k]))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import subprocess
 import sys
 from pathlib import Path
 
@@ -110,9 +111,25 @@ def test_time_budget_ends_an_unreachable_search() -> None:
     arm = arm_ik.load_arm("human-left")
     target = np.eye(4)
     target[:3, 3] = [UNREACHABLE_DISTANCE, 0.0, 0.0]
-    result = arm_ik.solve(arm, target, "dls", time_budget=2e-3)
+    # 10 ms: a few restarts fit even on a busy machine, and all 501 attempts take ~90 ms.
+    result = arm_ik.solve(arm, target, "dls", time_budget=10e-3)
     assert result.status[0] == STATUS_TIME_BUDGET, f"{SOLVER=} {result.status=}"
     assert result.details["attempts"][0] > 1, f"{SOLVER=} {result.details['attempts']=}"
+
+
+def test_the_first_solve_of_a_process_gets_its_whole_time_budget() -> None:
+    # SciPy's LAPACK and numpy.random are imported on the first DLS solve of a process; that
+    # took ~0.3 s of the first target's budget, so it ended in its first attempt.
+    code = (
+        "import numpy as np, arm_ik\n"
+        "arm = arm_ik.load_arm('human-left')\n"
+        f"target = np.eye(4); target[0, 3] = {UNREACHABLE_DISTANCE}\n"
+        "res = arm_ik.solve(arm, target, 'dls', time_budget=10e-3)\n"
+        "print(res.status[0], res.details['attempts'][0])\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()  # fmt: skip
+    assert out[0] == STATUS_TIME_BUDGET and int(out[1]) > 1, out
 
 
 @pytest.mark.parametrize("mode", ["clip", "freeze"])
