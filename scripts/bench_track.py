@@ -18,9 +18,10 @@ Per solver: frames solved (the common success rule), the largest per-step joint 
 every path), the largest ratio of a path's largest step to its generating path's largest step,
 steps > 0.1 rad and > 0.5 rad, the paths meeting the issue's goals (every frame
 solved, no step larger than 1.5× the generating path's largest, no step > 0.1 rad) and the wall
-time per frame. For ``track`` it also counts the exact-solver work (poses × swivels evaluated
-by ``all_solutions`` and poses partitioned by ``swivel_partition``) and splits its time into
-the time inside those calls and the rest, so the time with faster kernels can be bounded.
+time per frame. For ``track`` it also counts the closed-form work (elbow evaluations: pose ×
+swivel × elbow sign, :class:`Meter`; and poses partitioned by ``swivel_partition``) and splits
+its time into the time inside compiled code and the exact solver and the rest, so the time
+with faster kernels can be bounded.
 
 Usage::
 
@@ -55,40 +56,52 @@ GOAL_RATIO = 1.5
 
 
 class Meter:
-    """Wraps the exact-solver entry points the tracker calls, counting their work and time."""
+    """Wraps the calls of ``track`` into compiled code and the exact solver, counting their work.
 
-    TARGETS = (
-        ("arm_ik.trajectory.tracker", "all_solutions"),
-        ("arm_ik.trajectory.tracker", "swivel_partition"),
-        ("arm_ik.trajectory.candidates", "evaluate"),  # evaluate_one calls it too
-        ("arm_ik.trajectory.refine", "evaluate"),
-    )
+    The work is counted in *elbow evaluations*: one pose at one swivel for one elbow sign, its
+    4 branches (``all_solutions`` evaluates both signs, the search's continuations and the
+    refinement only the signs a frame can use). The time inside these calls includes the
+    search's compiled bookkeeping (:func:`arm_ik.trajectory.kernels.successors` scores and
+    joins the candidates it evaluates); the rest is numpy and Python.
+    """
 
     def __init__(self) -> None:
         self.time = 0.0
         self.calls = 0
-        self.evaluations = 0  # poses × swivels of all_solutions
+        self.evaluations = 0  # (pose, swivel, elbow sign) triples
         self.partitioned = 0  # poses of swivel_partition
-        for module, name in self.TARGETS:
-            mod = sys.modules[module]
-            setattr(mod, name, self._wrap(getattr(mod, name), name))
+        tracker, candidates = sys.modules["arm_ik.trajectory.tracker"], candidates_module()
+        kernels = candidates.kernels()
+        self._patch(tracker, "all_solutions", lambda a, out: 2 * int(np.asarray(out.swivel).size))
+        self._patch(tracker, "swivel_partition", None)
+        self._patch(candidates, "evaluate",
+                    lambda a, out: 2 * int(out[1].shape[0] * out[1].shape[1]))  # fmt: skip
+        self._patch(kernels, "successors", lambda a, out: int(out[-1]) * int(np.sum(a[4])))
+        self._patch(candidates.Prepared, "branches",
+                    lambda a, out: int(np.asarray(a[2]).shape[1]) * int(np.sum(a[3])))  # fmt: skip
 
-    def _wrap(self, fn: Callable[..., Any], name: str) -> Callable[..., Any]:
-        def timed(arm: Any, poses: Any, *args: Any) -> Any:
+    def _patch(self, owner: Any, name: str, count: Callable[[tuple[Any, ...], Any], int] | None,
+               ) -> None:  # fmt: skip
+        fn = getattr(owner, name)
+
+        def timed(*args: Any) -> Any:
             start = time.perf_counter()
-            out = fn(arm, poses, *args)
+            out = fn(*args)
             self.time += time.perf_counter() - start
             self.calls += 1
-            n = int(np.asarray(poses).reshape(-1, 4, 4).shape[0])
-            if name == "swivel_partition":
-                self.partitioned += n
-            elif name == "evaluate":  # (q (N, M, 8, 7), exists, valid)
-                self.evaluations += int(out[1].shape[0] * out[1].shape[1])
+            if count is None:  # swivel_partition(arm, poses)
+                self.partitioned += int(np.asarray(args[1]).reshape(-1, 4, 4).shape[0])
             else:
-                self.evaluations += int(np.asarray(out.swivel).size)
+                self.evaluations += count(args, out)
             return out
 
-        return timed
+        setattr(owner, name, timed)
+
+
+def candidates_module() -> Any:
+    import arm_ik.trajectory.candidates as candidates
+
+    return candidates
 
 
 def load_reference(ref: str) -> Callable[..., Any]:
@@ -242,10 +255,12 @@ def print_arm(name: str, out: dict[str, Any]) -> None:
                   f"{s['paths_meeting_goals']}/{n} | {s['time_per_frame_us']:.0f} |")  # fmt: skip
     if "track" in out:
         t = out["track"]
-        print(f"\ntrack: {t['evaluations_per_frame']:.0f} closed-form evaluations (pose × swivel, "
-              f"8 branches each) and {t['partitioned_per_frame']:.0f} partition per frame in "
-              f"{t['solver_calls_per_frame']:.1f} calls; {t['time_in_exact_solver_us']:.0f} µs "
-              f"inside the exact solver, {t['time_outside_us']:.0f} µs outside it, per frame; "
+        print(f"\ntrack: {t['evaluations_per_frame']:.0f} elbow evaluations (pose × swivel × "
+              f"elbow sign, 4 branches each) and {t['partitioned_per_frame']:.0f} partition per "
+              f"frame in {t['solver_calls_per_frame']:.1f} calls; "
+              f"{t['time_in_exact_solver_us']:.0f} µs inside compiled code and the exact "
+              f"solver, {t['time_outside_us']:.0f} µs "
+              f"outside, per frame; "
               f"paths missing a goal (seed: max step ratio): "
               f"{_misses(t['failing_paths'], t['failing_ratios'])}")  # fmt: skip
     for solver in [k for k in out if k.startswith("track@")]:

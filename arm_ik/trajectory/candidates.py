@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 from numpy.typing import NDArray
@@ -60,12 +61,51 @@ def evaluate(
                              np.require(swivels, np.float64, ("C", "W")))  # fmt: skip
 
 
-def evaluate_one(
-    arm: Arm, pose: NDArray[np.float64], swivels: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
-    """:func:`evaluate` of one pose (4, 4) at swivels (M,): ``(q (M, 8, 7), exists, valid)``."""
-    q, exists, valid = evaluate(arm, pose[None], swivels[None])
-    return q[0], exists[0], valid[0]
+@dataclass(frozen=True, eq=False)
+class Prepared:
+    """The per-pose part of the closed form of a path's poses, computed once.
+
+    :meth:`branches` evaluates swivels of any of the poses from it, and only the elbow signs
+    asked for, where :func:`evaluate` recomputes each pose's frames on every call and evaluates
+    both signs: the tracker evaluates each pose at hundreds of swivels, and on an arm whose
+    elbow limits admit one sign the other's branches are never valid.
+    """
+
+    arm: Arm
+    data: tuple[NDArray[np.generic], ...]
+
+    @classmethod
+    def of(cls, arm: Arm, poses: NDArray[np.float64]) -> Prepared:
+        """The prepared ``poses`` (N, 4, 4) of ``arm`` (root frame, already validated)."""
+        c = compiled.arm_constants(arm)
+        data = kernels().prepare(c.geo, c.joints, np.require(poses, np.float64, ("C", "W")))
+        return cls(arm, tuple(data))
+
+    def branches(
+        self, rows: NDArray[np.intp], swivels: NDArray[np.float64], elbows: NDArray[np.bool_]
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
+        """The 8 branches of poses ``rows`` (N,) at ``swivels`` (N, M), signs ``elbows`` (N, 2).
+
+        Returns ``(q (N, M, 8, 7), exists, valid)``: :func:`evaluate`'s values where a sign is
+        evaluated; the other sign's branches do not exist (their ``q`` is NaN).
+        """
+        c = compiled.arm_constants(self.arm)
+        return kernels().branches(c.joints, c.limits, self.data,
+                                   np.require(rows, np.int64, ("C", "W")),
+                                   np.require(swivels, np.float64, ("C", "W")),
+                                   np.require(elbows, np.bool_, ("C", "W")))  # fmt: skip
+
+
+_KERNELS: list[ModuleType] = []
+
+
+def kernels() -> ModuleType:
+    """The compiled steps, :mod:`arm_ik.trajectory.kernels` (imports numba on first use)."""
+    if not _KERNELS:
+        from arm_ik.trajectory import kernels as module
+
+        _KERNELS.append(module)
+    return _KERNELS[0]
 
 
 def evaluate_table(
@@ -242,14 +282,18 @@ def alignment(arm: Arm, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], ND
     """``a·R c`` of the shoulder and of the wrist at configurations ``q`` (..., 7).
 
     ``R = Rot(ω_i, q_i) Rot(ω_j, q_j) Rot(ω_k, q_k)`` with the home axes of joints 1–3 (5–7);
-    the spherical joint is singular where this reaches one of its two extreme values.
+    the spherical joint is singular where this reaches one of its two extreme values. ``c = ω_k``
+    is fixed by its own rotation and ``a = ω_i`` by its own, so ``a·R c = ω_i·Rot(ω_j, q_j) ω_k``
+    (Rodrigues): ``cos q_j (ω_i·ω_k) + sin q_j ω_i·(ω_j × ω_k) + (1 − cos q_j)(ω_i·ω_j)(ω_j·ω_k)``.
     """
     axes = srs_geometry(arm).axes
     out = []
     for i, j, k in ((0, 1, 2), (4, 5, 6)):
-        c = _rotate(axes[k], q[..., k], np.broadcast_to(axes[k], (*q.shape[:-1], 3)))
-        c = _rotate(axes[i], q[..., i], _rotate(axes[j], q[..., j], c))
-        out.append(np.asarray(c @ axes[i]))
+        a, b, c = axes[i], axes[j], axes[k]
+        cos, sin = np.cos(q[..., j]), np.sin(q[..., j])
+        ab_bc = float(a @ b) * float(b @ c)
+        out.append(np.asarray(cos * (float(a @ c) - ab_bc) + sin * float(a @ np.cross(b, c))
+                              + ab_bc))  # fmt: skip
     return out[0], out[1]
 
 

@@ -2,7 +2,9 @@ r"""Refinement of the searched route: continuous swivels, exact configurations a
 
 The search's route is exact at every frame (each state is a closed-form solution), but its
 swivels are those of a finite candidate set. Two refinements follow, both evaluating only the
-closed form (:func:`arm_ik.analytic.all_solutions`), so every frame stays exact to round-off:
+closed form (the exact solver's kernel, through
+:meth:`~arm_ik.trajectory.candidates.Prepared.branches`), so every frame stays exact to
+round-off:
 
 * :func:`polish` — Gauss–Newton on all swivels at once, each kept inside its branch's feasible
   piece. The cost is ``Σ m_t |W^{1/2}(q_{t+1} − q_t)|² + w Σ r_t²`` (``W`` the joint weights,
@@ -26,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from arm_ik.model import Arm
-from arm_ik.trajectory.candidates import Components, evaluate
+from arm_ik.trajectory.candidates import Components, Prepared
 from arm_ik.trajectory.search import FD_STEP, MAX_TURN, Route, Scorer
 
 POLISH_ITERATIONS = 30
@@ -47,23 +49,37 @@ class Problem:
 
     Attributes:
         arm: the arm.
-        poses: the run's poses, shape (n, 4, 4).
         frames: their indices in the whole path, shape (n,).
         comps: the feasible pieces of the whole path.
         scorer: step and objective costs.
         q_prev: configuration before the run, or ``None``.
         joint_weights: weights of the squared joint steps, shape (7,).
+        prepared: the poses of the whole path, for the closed form.
+        sampled: per frame of the whole path, the elbow signs with a valid sample, (T, 2).
         pinned: the first frame is fixed (it is ``q0`` itself).
     """
 
     arm: Arm
-    poses: NDArray[np.float64]
     frames: NDArray[np.intp]
     comps: Components
     scorer: Scorer
     q_prev: NDArray[np.float64] | None
     joint_weights: NDArray[np.float64]
+    prepared: Prepared
+    sampled: NDArray[np.bool_]
     pinned: bool = False
+
+    def branches(
+        self, idx: NDArray[np.intp], swivels: NDArray[np.float64], b: NDArray[np.int64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
+        """The 8 branches of run frames ``idx`` (N,) at ``swivels`` (N, M), ``b`` their branches.
+
+        Evaluated at every elbow sign with a valid sample at the frame, and at ``b``'s (the
+        other sign's branches are invalid there).
+        """
+        elbows = self.sampled[self.frames[idx]].copy()
+        elbows[np.arange(idx.size), b // 4] = True
+        return self.prepared.branches(self.frames[idx], swivels, elbows)
 
     def residual(
         self, b: NDArray[np.int64], phi: NDArray[np.float64], q: NDArray[np.float64]
@@ -99,8 +115,10 @@ def _boxes(
     return lo, hi
 
 
-def _at(p: Problem, phi: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    q, _, valid = evaluate(p.arm, p.poses, phi[:, None])
+def _at(
+    p: Problem, phi: NDArray[np.float64], b: NDArray[np.int64]
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    q, _, valid = p.branches(np.arange(phi.size), phi[:, None], b)
     return q[:, 0], valid[:, 0]
 
 
@@ -125,10 +143,10 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
     for it in range(iterations):
         h = np.where(phi + FD_STEP <= hi, FD_STEP, -FD_STEP)
         if it == 0:  # the route's q may come from an unwrapped swivel: evaluate it here once
-            q_fd, _, _ = evaluate(p.arm, p.poses, np.stack([phi, phi + h], axis=1))
+            q_fd, _, _ = p.branches(rows, np.stack([phi, phi + h], axis=1), b)
             q, q_h = q_fd[rows, 0, b], q_fd[rows, 1, b]
         else:  # q is already the closed form at phi (the accepted step's, or the relabelled)
-            q_fd, _, _ = evaluate(p.arm, p.poses, (phi + h)[:, None])
+            q_fd, _, _ = p.branches(rows, (phi + h)[:, None], b)
             q_h = q_fd[rows, 0, b]
         g = (q_h - q) / h[:, None]
         res = p.residual(b, phi, q)
@@ -152,7 +170,7 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
             band[0, 1:] = off
             delta = np.clip(solveh_banded(band, -grad), -MAX_TURN, MAX_TURN)
             phi_n = np.clip(phi + delta, lo, hi)
-            q_all, valid = _at(p, phi_n)
+            q_all, valid = _at(p, phi_n, b)
             q_n = q_all[rows, b]
             ok = valid[rows, b]
             phi_n, q_n = np.where(ok, phi_n, phi), np.where(ok[:, None], q_n, q)
@@ -224,7 +242,7 @@ def local(p: Problem, route: Route) -> Route:
             if f.size == 0:
                 continue
             cand = phi[f, None] + radius * offsets
-            sol_q, _, sol_valid = evaluate(p.arm, p.poses[f], cand)
+            sol_q, _, sol_valid = p.branches(f, cand, b[f])
             prev = np.where((f > 0)[:, None], q[np.maximum(f - 1, 0)],
                             q[f] if p.q_prev is None else p.q_prev)  # fmt: skip
             nxt = q[np.minimum(f + 1, n - 1)]

@@ -29,6 +29,9 @@ Every successor is scored by its step from its predecessor (the squared step nor
 continuity threshold) and the objective's weighted squared residual; each successor is valid
 within all joint limits. :func:`sweep` runs the DP, :func:`backtrack` reads a route out of it and
 :func:`meet` joins a forward sweep to a backward one at their best meeting frame.
+
+Each frame's successors and their pruning are compiled (:mod:`arm_ik.trajectory.kernels`); the
+objective's residuals are added between the two in numpy.
 """
 
 from __future__ import annotations
@@ -39,10 +42,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from arm_ik.analytic import compiled
 from arm_ik.model import Arm
 from arm_ik.numeric import TWO_PI, wrap
 from arm_ik.trajectory import objectives
-from arm_ik.trajectory.candidates import alignment, evaluate_one
+from arm_ik.trajectory.candidates import Prepared, alignment, kernels
 from arm_ik.trajectory.objectives import Context
 
 BIN_WIDTH = math.radians(3.0)
@@ -78,6 +82,10 @@ squared motion."""
 RECONFIGURE_PENALTY = 100.0
 """Cost [rad²] added to a step whose L∞ norm exceeds the continuity threshold, so the search
 minimises the number of reconfigurations before the joint motion."""
+N_BINS = math.ceil(TWO_PI / BIN_WIDTH)
+"""Swivel bins around the circle."""
+N_SHEETS = math.ceil(2.0 * TWO_PI / SHEET_WIDTH)
+"""Sheet bins of joints 1 and 5 (their angles lie within (−2π, 2π))."""
 
 
 @dataclass(frozen=True)
@@ -118,21 +126,6 @@ class States:
     q: NDArray[np.float64]
     cost: NDArray[np.float64]
     back: NDArray[np.int64]
-
-    def pruned(self, max_states: int) -> States:
-        """The cheapest state per (branch, swivel bin), at most ``max_states`` of them."""
-        n_bins = math.ceil(TWO_PI / BIN_WIDTH)
-        n_sheets = math.ceil(2.0 * TWO_PI / SHEET_WIDTH)  # angles lie within (−2π, 2π)
-        cell = np.floor((self.phi + math.pi) / BIN_WIDTH).astype(np.int64) % n_bins
-        sheet = np.floor((self.q[:, [0, 4]] + TWO_PI) / SHEET_WIDTH).astype(np.int64)
-        sheet = np.clip(sheet, 0, n_sheets - 1)
-        key = ((self.branch * n_bins + cell) * n_sheets + sheet[:, 0]) * n_sheets + sheet[:, 1]
-        order = np.lexsort((self.cost, key))
-        first = np.ones(order.size, dtype=bool)
-        first[1:] = key[order][1:] != key[order][:-1]
-        idx = order[first]
-        idx = idx[np.argsort(self.cost[idx], kind="stable")][:max_states]
-        return self.take(idx)
 
     def take(self, idx: NDArray[np.intp]) -> States:
         """The states ``idx``."""
@@ -179,53 +172,9 @@ def _near(arm: Arm, q: NDArray[np.float64]) -> NDArray[np.bool_]:
     return np.asarray(np.maximum(np.abs(fs), np.abs(fw)) > math.cos(WINDOW_NEAR))
 
 
-def _prune(st: States, from_window: NDArray[np.bool_], max_states: int) -> States:
-    """The cheapest ``max_states`` bins of states not from window samples, plus windows'.
-
-    Of the states reached from window samples, the cheapest :data:`WINDOW_STATES` bins.
-    """
-    kept = st.take(np.flatnonzero(~from_window)).pruned(max_states)
-    reached = from_window & np.isfinite(st.cost)
-    if reached.any():
-        kept = kept + st.take(np.flatnonzero(reached)).pruned(WINDOW_STATES)
-    return kept
-
-
-def _newton(
-    arm: Arm,
-    pose: NDArray[np.float64],
-    phi: NDArray[np.float64],
-    target: NDArray[np.float64],
-    branches: int,
-) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64], NDArray[np.int64],
-           NDArray[np.int64]]:  # fmt: skip
-    """The 8 branches at swivels ``phi`` (M,), and Gauss–Newton moves towards ``target`` (M, 7).
-
-    Returns:
-        ``(q (M, 8, 7), valid (M, 8), moved (P,), row (P,), branch (P,))``: for each swivel,
-        the moves of its ``branches`` best branches (least predicted joint change), ``row`` the
-        swivel each move came from and ``branch`` the branch it followed.
-    """
-    m = phi.size
-    q_all, exists, valid = evaluate_one(arm, pose, np.concatenate([phi, phi + FD_STEP]))
-    qa, qb = q_all[:m], q_all[m:]
-    g = (qb - qa) / FD_STEP  # (M, 8, 7)
-    r = qa - target[:, None, :]
-    gg = (g * g).sum(axis=-1)
-    delta = -(g * r).sum(axis=-1) / np.maximum(gg, 1e-300)
-    delta = np.clip(np.where(gg > 0, delta, 0.0), -MAX_TURN, MAX_TURN)
-    left = ((r + g * delta[..., None]) ** 2).sum(axis=-1)
-    left[~exists[:m]] = np.inf
-    best = np.argsort(left, axis=1)[:, :branches]  # (M, K)
-    rows = np.arange(m)[:, None]
-    keep = np.isfinite(left[rows, best])
-    moved = (phi[:, None] + delta[rows, best])[keep]
-    return (qa, valid[:m], moved, np.broadcast_to(rows, best.shape)[keep], best[keep])
-
-
 def sweep(
     arm: Arm,
-    poses: NDArray[np.float64],
+    prepared: Prepared,
     samples: NDArray[np.float64],
     q_all: NDArray[np.float64],
     valid_all: NDArray[np.bool_],
@@ -240,12 +189,13 @@ def sweep(
 
     Args:
         arm: the arm.
-        poses: the frames' poses, shape (n, 4, 4).
+        prepared: the poses of the whole path (:class:`~arm_ik.trajectory.candidates.Prepared`).
         samples: candidate swivels [rad] of each frame, NaN-padded, shape (n, J).
         q_all: the 8 branches at every sample, shape (n, J, 8, 7).
         valid_all: which are valid (False at padding), shape (n, J, 8); every frame has one.
         scorer: the step and objective costs.
-        frames: the frames' indices in the whole path (for the objective), shape (n,).
+        frames: the frames' indices in the whole path (their poses in ``prepared``; the
+            objective's frames), shape (n,).
         q_prev: the configuration before the first frame (``q0`` or the end of the previous
             run), or ``None``.
         max_states: states kept per frame.
@@ -254,49 +204,38 @@ def sweep(
             pruned apart, :data:`WINDOW_STATES` of them kept besides the ``max_states`` others,
             so that they add states near a singular crossing and never crowd out the others.
     """
-    n = poses.shape[0]
+    k = kernels()
+    c = compiled.arm_constants(arm)
+    rows = np.require(frames, np.int64, ("C", "W"))
+    weighted = scorer.step.weights is not None
+    w = np.ones(7) if scorer.step.weights is None else scorer.step.weights
+    costs = (w, weighted, scorer.step.threshold, STEEP_STEP, RECONFIGURE_PENALTY)
+    bins = (BIN_WIDTH, N_BINS, SHEET_WIDTH, N_SHEETS)
+    spread = np.array(SPREAD)
+    elbows = np.ones(2, dtype=bool)  # the continuations evaluate both elbow signs
+    n = rows.size
     history: list[States] = []
     st = _start(scorer, int(frames[0]), samples[0], q_all[0], valid_all[0], q_prev)
-    st = _prune(st, np.nonzero(valid_all[0])[0] < windows, max_states)
+    keep = k.prune(st.phi, st.branch, st.q, st.cost, np.nonzero(valid_all[0])[0] < windows,
+                   max_states, WINDOW_STATES, *bins)  # fmt: skip
+    st = st.take(keep)
     history.append(st)
     for t in range(1, n):
-        frame = int(frames[t])
-        # Continuations: the held swivels, one Gauss–Newton move for the two best branches, a
-        # second one from there (near a singularity the first is far from linear), and that
-        # swivel spread by ±SPREAD: so the states keep a band of swivels, not only the
-        # least-motion one, and a path heading into a joint limit has neighbours that do not.
-        held_q, held_valid, moved, row, _ = _newton(arm, poses[t], st.phi, st.q,
-                                                    CONTINUED_BRANCHES)  # fmt: skip
-        moved_q, moved_valid, moved2, row2, _ = _newton(arm, poses[t], moved, st.q[row], 1)
-        last_phi = np.concatenate([moved2 + s for s in (0.0, *SPREAD)])
-        last_q, _, last_valid = evaluate_one(arm, poses[t], last_phi)
-        phis = (st.phi, moved, last_phi)
-        qs = (held_q, moved_q, last_q)
-        valids = (held_valid, moved_valid, last_valid)
-        preds = (np.arange(st.phi.size), row, np.tile(row[row2], 1 + len(SPREAD)))
-        parts = [(np.nonzero(v), ph, qq, pr)
-                 for v, ph, qq, pr in zip(valids, phis, qs, preds, strict=True)]  # fmt: skip
-        phi_c = np.concatenate([ph[i] for (i, _), ph, _, _ in parts])
-        b_c = np.concatenate([b for (_, b), _, _, _ in parts])
-        q_c = np.concatenate([qq[i, b] for (i, b), _, qq, _ in parts])
-        back_c = np.concatenate([pr[i] for (i, _), _, _, pr in parts])
-        cost_c = st.cost[back_c] + scorer.step(q_c - st.q[back_c])
-        # Samples of this frame, each from the state that makes it cheapest.
+        # Continuations (held, moved by Gauss–Newton for the best branches, moved again and
+        # spread) and the frame's samples, each from the state that makes it cheapest.
         j, b = np.nonzero(valid_all[t])
-        q_s = q_all[t, j, b]
-        total = st.cost[:, None] + scorer.step(q_s[None, :, :] - st.q[:, None, :])
         in_window = j < windows
-        if in_window.any():  # window samples only from states near an alignment
-            total[:, in_window] += np.where(_near(arm, st.q), 0.0, np.inf)[:, None]
-        back_s = np.argmin(total, axis=0)
-        cost_s = total[back_s, np.arange(j.size)]
-        phi_n = np.concatenate([phi_c, samples[t, j]])
-        b_n = np.concatenate([b_c, b])
-        q_n = np.concatenate([q_c, q_s])
-        cost_n = np.concatenate([cost_c, cost_s]) + scorer.objective(frame, b_n, phi_n, q_n)
-        nxt = States(wrap(phi_n), b_n, q_n, cost_n, np.concatenate([back_c, back_s]))
-        st = _prune(nxt, np.concatenate([np.zeros(phi_c.size, dtype=bool), j < windows]),
-                    max_states)  # fmt: skip
+        # Window samples only from states near an alignment.
+        near = _near(arm, st.q) if in_window.any() else np.ones(st.phi.size, dtype=bool)
+        phi_n, b_n, q_n, cost_n, back_n, from_window, _ = k.successors(
+            c.joints, c.limits, prepared.data, rows[t], elbows, st.phi, st.q, st.cost,
+            samples[t, j], np.ascontiguousarray(q_all[t, j, b]), b.astype(np.int64),
+            in_window, near, *costs, FD_STEP, MAX_TURN, spread, CONTINUED_BRANCHES,
+        )  # fmt: skip
+        cost_n = cost_n + scorer.objective(int(frames[t]), b_n, phi_n, q_n)
+        phi_n = wrap(phi_n)
+        keep = k.prune(phi_n, b_n, q_n, cost_n, from_window, max_states, WINDOW_STATES, *bins)
+        st = States(phi_n[keep], b_n[keep], q_n[keep], cost_n[keep], back_n[keep])
         history.append(st)
     return history
 

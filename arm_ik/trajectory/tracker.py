@@ -41,6 +41,7 @@ from arm_ik.pose import as_poses
 from arm_ik.solve import ORIENTATION_TOLERANCE, POSITION_TOLERANCE, judge, solve
 from arm_ik.trajectory import objectives
 from arm_ik.trajectory.candidates import (
+    Prepared,
     components,
     evaluate_table,
     feasible_samples,
@@ -193,6 +194,9 @@ def track(
             valid[0, -1, int(np.argmin(gap))] = True
             pinned = True
     reachable: NDArray[np.bool_] = np.asarray(valid.any(axis=(1, 2)))
+    prepared = Prepared.of(arm, targets)
+    # The elbow signs with a valid sample at each frame (every feasible piece is sampled).
+    sampled = np.asarray(valid.reshape(n, -1, 2, 4).any(axis=(1, 3)))
     ctx = objectives.context(arm, targets, comps, objective, down=down, head=head)
     scorer = Scorer(arm, ctx, float(weight), StepCost(wts, threshold))
 
@@ -202,8 +206,9 @@ def track(
     q_prev = prev0
     for a, z in _runs(reachable):
         frames = np.arange(a, z)
-        problem = Problem(arm, targets[a:z], frames, comps, scorer, q_prev,
-                          np.ones(7) if wts is None else wts, pinned and a == 0)  # fmt: skip
+        problem = Problem(arm, frames, comps, scorer, q_prev,
+                          np.ones(7) if wts is None else wts, prepared, sampled,
+                          pinned and a == 0)  # fmt: skip
         route = _best_route(arm, problem, samples[a:z], q_samples[a:z], valid[a:z], max_states,
                             windows.shape[1])  # fmt: skip
         q[a:z], swivel[a:z], branch[a:z] = route.q, route.swivel, route.branch
@@ -259,7 +264,7 @@ def _best_route(
     states up to any frame and the backward ones after it
     (:func:`~arm_ik.trajectory.search.meet`).
     """
-    forward = sweep(arm, p.poses, samples, q_all, valid, p.scorer, p.frames, p.q_prev,
+    forward = sweep(arm, p.prepared, samples, q_all, valid, p.scorer, p.frames, p.q_prev,
                     max_states=max_states, windows=windows)  # fmt: skip
     route = backtrack(forward, int(np.argmin(forward[-1].cost)))
     for _ in range(REPAIRS):
@@ -268,7 +273,7 @@ def _best_route(
         if jumps.size == 0:
             break
         k = int(jumps[0])  # the first jump k -> k + 1: sweep back from frame k + 1 to the start
-        back = sweep(arm, p.poses[k::-1], samples[k::-1], q_all[k::-1], valid[k::-1], p.scorer,
+        back = sweep(arm, p.prepared, samples[k::-1], q_all[k::-1], valid[k::-1], p.scorer,
                      p.frames[k::-1], route.q[k + 1], max_states=max_states,
                      windows=windows)  # fmt: skip
         head = meet(p.scorer, forward[: k + 1], back[::-1])

@@ -1,0 +1,125 @@
+"""The tracker's compiled steps against the exact solver and against plain numpy statements of
+the same rules (:mod:`arm_ik.trajectory.kernels`, :class:`~arm_ik.trajectory.candidates.Prepared`).
+
+The search's routes themselves are tested in ``tests/test_track.py`` (goals on real paths).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import arm_ik
+from arm_ik.analytic import all_solutions, srs_geometry
+from arm_ik.trajectory import search
+from arm_ik.trajectory.candidates import Prepared, alignment, kernels
+from arm_ik.trajectory.search import StepCost
+
+ARMS = ("paper", "human-left", "human-right")
+
+
+@pytest.fixture(scope="module", params=ARMS)
+def root(request: pytest.FixtureRequest) -> arm_ik.Arm:
+    return arm_ik.load_arm(request.param).in_root()
+
+
+def test_prepared_branches_are_the_exact_solver(root: arm_ik.Arm) -> None:
+    rng = np.random.default_rng(3)
+    poses = root.fk(root.random_q(25, rng))
+    swivels = rng.uniform(-math.pi, math.pi, (25, 6))
+    sol = all_solutions(root, poses, swivels)
+    prepared = Prepared.of(root, poses)
+    rows = np.arange(25)[::-1]  # any pose of the prepared ones, in any order
+    q, exists, valid = prepared.branches(rows, swivels[::-1], np.ones((25, 2), dtype=bool))
+    want_q, want_exists = sol.q[::-1], sol.exists[::-1]
+    assert np.array_equal(exists, want_exists)
+    assert np.array_equal(valid, sol.valid[::-1])
+    assert np.array_equal(q[exists], want_q[want_exists])  # bit for bit
+    assert np.isnan(q[~exists]).all()
+    assert exists.mean() > 0.5 and valid.any()
+
+    one = np.zeros((25, 2), dtype=bool)
+    one[:, 0] = True  # the first elbow sign only
+    q1, exists1, valid1 = prepared.branches(rows, swivels[::-1], one)
+    assert np.array_equal(exists1[..., :4], want_exists[..., :4])
+    first = want_exists[..., :4]
+    assert np.array_equal(q1[..., :4, :][exists1[..., :4]], want_q[..., :4, :][first])
+    assert not exists1[..., 4:].any() and not valid1[..., 4:].any()
+    assert np.isnan(q1[..., 4:, :]).all()
+
+
+def test_step_cost_kernel_is_the_numpy_step_cost() -> None:
+    rng = np.random.default_rng(4)
+    diff = rng.normal(0.0, 0.2, (500, 7)) * rng.uniform(0.0, 1.0, (500, 1))
+    w = rng.uniform(0.5, 2.0, 7)
+    k = kernels()
+    for weights, threshold in ((None, 0.25), (w, 0.1)):
+        step = StepCost(weights, threshold)
+        want = step(diff)
+        got = np.array([
+            k.step_cost(d, np.zeros(7), np.ones(7) if weights is None else weights,
+                        weights is not None, threshold, search.STEEP_STEP,
+                        search.RECONFIGURE_PENALTY)
+            for d in diff
+        ])  # fmt: skip
+        np.testing.assert_allclose(got, want, rtol=1e-14, atol=0.0)
+        above = np.abs(diff).max(axis=1) > threshold
+        assert above.any() and (~above).any()  # both sides of the penalty were checked
+        assert (got[above] >= search.RECONFIGURE_PENALTY).all()
+
+
+def _numpy_prune(
+    phi: np.ndarray, branch: np.ndarray, q: np.ndarray, cost: np.ndarray,
+    from_window: np.ndarray, max_states: int, window_states: int,
+) -> np.ndarray:  # fmt: skip
+    """The pruning rule as the numpy search stated it (lexsort by bin, then cost)."""
+
+    def pruned(idx: np.ndarray, keep: int) -> np.ndarray:
+        cell = np.floor((phi[idx] + math.pi) / search.BIN_WIDTH).astype(np.int64) % search.N_BINS
+        sheet = np.floor((q[idx][:, [0, 4]] + 2 * math.pi) / search.SHEET_WIDTH).astype(np.int64)
+        sheet = np.clip(sheet, 0, search.N_SHEETS - 1)
+        key = ((branch[idx] * search.N_BINS + cell) * search.N_SHEETS + sheet[:, 0]) \
+            * search.N_SHEETS + sheet[:, 1]  # fmt: skip
+        order = np.lexsort((cost[idx], key))
+        first = np.ones(order.size, dtype=bool)
+        first[1:] = key[order][1:] != key[order][:-1]
+        best = order[first]
+        return idx[best[np.argsort(cost[idx][best], kind="stable")][:keep]]
+
+    plain = pruned(np.flatnonzero(~from_window), max_states)
+    reached = np.flatnonzero(from_window & np.isfinite(cost))
+    return np.concatenate([plain, pruned(reached, window_states)]) if reached.size else plain
+
+
+def test_prune_keeps_the_cheapest_state_per_bin() -> None:
+    rng = np.random.default_rng(5)
+    k = kernels()
+    bins = (search.BIN_WIDTH, search.N_BINS, search.SHEET_WIDTH, search.N_SHEETS)
+    for trial in range(20):
+        n = int(rng.integers(1, 400))
+        # Few bins, so that many candidates share one (and tie on cost).
+        phi = rng.choice(np.linspace(-math.pi, math.pi, 6, endpoint=False), n)
+        phi = phi + rng.uniform(0.0, 0.01, n)
+        branch = rng.integers(0, 3, n)
+        q = rng.choice(np.array([-2.0, 0.3, 2.9]), (n, 7))
+        cost = rng.choice([0.1, 0.2, 0.3, np.inf], n) if trial % 2 else rng.uniform(0, 1, n)
+        from_window = rng.uniform(size=n) < 0.2
+        got = k.prune(phi, branch, q, cost, from_window, 40, search.WINDOW_STATES, *bins)
+        want = _numpy_prune(phi, branch, q, cost, from_window, 40, search.WINDOW_STATES)
+        assert np.array_equal(got, want), trial
+
+
+def test_alignment_is_the_spherical_joints_rotation_chain(root: arm_ik.Arm) -> None:
+    # a·R c with R = Rot(a, q_i) Rot(b, q_j) Rot(c, q_k), built from rotation vectors.
+    axes = np.array(srs_geometry(root).axes)  # scipy wants writeable arrays
+    q = np.random.default_rng(6).uniform(-4.0, 4.0, (200, 7))
+    got = alignment(root, q)
+    for (i, j, k), value in zip(((0, 1, 2), (4, 5, 6)), got, strict=True):
+        r = (Rotation.from_rotvec(axes[i] * q[:, i, None])
+             * Rotation.from_rotvec(axes[j] * q[:, j, None])
+             * Rotation.from_rotvec(axes[k] * q[:, k, None]))  # fmt: skip
+        want = r.apply(axes[k]) @ axes[i]
+        np.testing.assert_allclose(value, want, rtol=0.0, atol=1e-14)
