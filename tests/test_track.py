@@ -112,18 +112,29 @@ def test_paper_paths_lost_to_pruning_are_followed(arms: dict, seed: int, why: st
     assert res.joint_step.max() <= 0.1, f"{seed=}: {why}"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known miss: a bin collision near the shoulder's "
-    "alignment (docs/trajectories.md, held-out human seed 226)",
-)
-def test_held_out_human_seed_226_is_followed(arms: dict) -> None:
-    # Held-out human-left seed 226: track reconfigures at frame 42 (1.456 rad) while the
-    # generating path goes on; strict, so that a fix shows up here as an unexpected pass.
-    arm = arms["human-left"]
-    path = _path(arm, 226, 200)
+@pytest.mark.parametrize(
+    ("name", "seed", "why"),
+    [("human-left", 226, "held out: a 1.456 rad reconfiguration at frame 42"),
+     ("human-right", 226, "held out: the mirror of human-left 226"),
+     ("human-left", 430, "fresh: 3.28x, ten steps above 0.1 rad"),
+     ("paper", 607, "untouched (600-799): a reconfiguration before this sweep"),
+     ("paper", 661, "untouched (600-799): a reconfiguration before this sweep")],
+)  # fmt: skip
+def test_paths_with_a_steep_step_get_a_sweep_from_the_far_end(
+    arms: dict, name: str, seed: int, why: str
+) -> None:
+    # Paths of the held-out (200-399), fresh (400-599) and untouched (600-799) seeds on which
+    # the refined route of the forward search, its repairs included, kept a step above
+    # search.STEEP_STEP (226: a continuation near the generating path lost its bin to a
+    # dead-end state). A DP swept from the run's far end, joined to the forward one where
+    # they meet best, follows them. The sweep was chosen on 226 and 430; 607 and 661 were run
+    # only after it.
+    arm = arms[name]
+    path = _path(arm, seed, 200)
     res = track(arm, path.poses, q0=path.q[0])
-    assert res.reconfigurations.size == 0 and res.max_step <= GOAL_RATIO * path.max_step
+    assert res.success.all() and res.reconfigurations.size == 0, f"{name} {seed=}: {why}"
+    assert res.max_step <= GOAL_RATIO * path.max_step, f"{name} {seed=} {res.max_step=}: {why}"
+    assert res.joint_step.max() <= 0.1, f"{name} {seed=}: {why}"
 
 
 def test_a_path_through_a_singular_window_changes_label_continuously(arms: dict) -> None:

@@ -51,7 +51,16 @@ from arm_ik.trajectory.candidates import (
 from arm_ik.trajectory.objectives import DEFAULT_WEIGHT, OBJECTIVES
 from arm_ik.trajectory.refine import Problem, local, polish
 from arm_ik.trajectory.result import STATUS_RECONFIGURE, TrackResult
-from arm_ik.trajectory.search import MAX_STATES, Route, Scorer, StepCost, backtrack, meet, sweep
+from arm_ik.trajectory.search import (
+    MAX_STATES,
+    STEEP_STEP,
+    Route,
+    Scorer,
+    StepCost,
+    backtrack,
+    meet,
+    sweep,
+)
 
 RECONFIGURE_STEP = 0.25
 """Default continuity threshold [rad]: a frame reached by a larger L∞ joint step is a
@@ -262,7 +271,11 @@ def _best_route(
     ±π, that only a reconfiguration leaves) while a path around it lies outside the band. The
     backward sweep sees that dead end from the other side, so the route may follow the forward
     states up to any frame and the backward ones after it
-    (:func:`~arm_ik.trajectory.search.meet`).
+    (:func:`~arm_ik.trajectory.search.meet`). A backward sweep starts from the frame after each
+    jump (up to :data:`REPAIRS`). Where the refined route still has a step above
+    :data:`~arm_ik.trajectory.search.STEEP_STEP`, one more starts free from the run's last
+    frame; the best meeting of it with the forward sweep, refined, replaces the route if it
+    costs less. A path whose refined route has no such step never runs it.
     """
     forward = sweep(arm, p.prepared, samples, q_all, valid, p.scorer, p.frames, p.q_prev,
                     max_states=max_states, windows=windows)  # fmt: skip
@@ -285,18 +298,33 @@ def _best_route(
                           np.concatenate([head.q, route.q[k + 1 :]]))  # fmt: skip
         else:
             break
-    return polish(p, local(p, polish(p, route)))
+    route = polish(p, local(p, polish(p, route)))
+    if _steep(route).size:  # still a steep step: a backward sweep from the run's far end
+        back = sweep(arm, p.prepared, samples[::-1], q_all[::-1], valid[::-1], p.scorer,
+                     p.frames[::-1], None, max_states=max_states, windows=windows)  # fmt: skip
+        joined = meet(p.scorer, forward, back[::-1])
+        joined = polish(p, local(p, polish(p, joined)))
+        if _route_cost(p, joined, None) + 1e-12 < _route_cost(p, route, None):
+            route = joined
+    return route
+
+
+def _steep(route: Route) -> NDArray[np.intp]:
+    """The steps ``t → t + 1`` of ``route`` above :data:`~arm_ik.trajectory.search.STEEP_STEP`."""
+    steps = np.abs(np.diff(route.q, axis=0)).max(axis=1)
+    return np.flatnonzero(steps > STEEP_STEP)
 
 
 def _cut(route: Route, stop: int) -> Route:
     return Route(route.swivel[:stop], route.branch[:stop], route.q[:stop])
 
 
-def _route_cost(p: Problem, route: Route, q_next: NDArray[np.float64]) -> float:
-    """Search cost of ``route`` from ``p.q_prev`` (if any) to ``q_next``."""
+def _route_cost(p: Problem, route: Route, q_next: NDArray[np.float64] | None) -> float:
+    """Search cost of ``route`` from ``p.q_prev`` (if any) to ``q_next`` (if any)."""
     q = route.q
     steps = [q[:1] - p.q_prev] if p.q_prev is not None else []
-    diff = np.concatenate([*steps, np.diff(q, axis=0), q_next[None] - q[-1:]])
+    last = [q_next[None] - q[-1:]] if q_next is not None else []
+    diff = np.concatenate([*steps, np.diff(q, axis=0), *last])
     obj = p.scorer.objective(p.frames[: q.shape[0]], route.branch, route.swivel, q)
     return float(p.scorer.step(diff).sum() + obj.sum())
 
