@@ -128,7 +128,8 @@ def test_paths_with_a_steep_step_get_a_sweep_from_the_far_end(
     # search.STEEP_STEP (226: a continuation near the generating path lost its bin to a
     # dead-end state). A DP swept from the run's far end, joined to the forward one where
     # they meet best, follows them. The sweep was chosen on 226 and 430; 607 and 661 were run
-    # only after it.
+    # only after it. With this search (continuations at the usable elbow signs only) 430 and
+    # 661 fail without the sweep; 226 and 607 are followed by the forward search alone.
     arm = arms[name]
     path = _path(arm, seed, 200)
     res = track(arm, path.poses, q0=path.q[0])

@@ -31,7 +31,11 @@ within all joint limits. :func:`sweep` runs the DP, :func:`backtrack` reads a ro
 :func:`meet` joins a forward sweep to a backward one at their best meeting frame.
 
 Each frame's successors and their pruning are compiled (:mod:`arm_ik.trajectory.kernels`); the
-objective's residuals are added between the two in numpy.
+objective's residuals are added between the two in numpy. The continuations evaluate only the
+elbow signs the frame can use (those of its valid samples, which cover every feasible piece,
+and of the states): on the paper and human arms, whose elbow limits admit one sign, half the
+evaluations of both signs. The Gauss–Newton moves then choose their best branches among those
+signs only (a branch of the other sign, never valid, could take the second move before).
 """
 
 from __future__ import annotations
@@ -212,7 +216,8 @@ def sweep(
     costs = (w, weighted, scorer.step.threshold, STEEP_STEP, RECONFIGURE_PENALTY)
     bins = (BIN_WIDTH, N_BINS, SHEET_WIDTH, N_SHEETS)
     spread = np.array(SPREAD)
-    elbows = np.ones(2, dtype=bool)  # the continuations evaluate both elbow signs
+    # The elbow signs valid at some sample of each frame (every feasible piece is sampled).
+    sampled = np.asarray(valid_all.reshape(*valid_all.shape[:2], 2, 4).any(axis=(1, 3)))
     n = rows.size
     history: list[States] = []
     st = _start(scorer, int(frames[0]), samples[0], q_all[0], valid_all[0], q_prev)
@@ -227,6 +232,8 @@ def sweep(
         in_window = j < windows
         # Window samples only from states near an alignment.
         near = _near(arm, st.q) if in_window.any() else np.ones(st.phi.size, dtype=bool)
+        # Continuations evaluate the elbow signs of this frame's samples and of the states.
+        elbows = sampled[t] | np.bincount(st.branch // 4, minlength=2).astype(bool)
         phi_n, b_n, q_n, cost_n, back_n, from_window, _ = k.successors(
             c.joints, c.limits, prepared.data, rows[t], elbows, st.phi, st.q, st.cost,
             samples[t, j], np.ascontiguousarray(q_all[t, j, b]), b.astype(np.int64),
