@@ -280,6 +280,18 @@ def test_objectives_move_the_swivel_their_way_and_keep_every_limit(arms: dict) -
     )
 
 
+@pytest.mark.parametrize("objective", ["smooth", "centre", "potential", "manipulability"])
+def test_every_objective_follows_the_demo_circle(arms: dict, objective: str) -> None:
+    # The documented demo (docs/trajectories.md, Objectives): 120 frames of the left arm's
+    # circle. The refinement's local search scores candidates of every branch; the objective
+    # must only see valid ones (the Jacobian of a branch that does not exist is NaN).
+    arm = arms["human-left"]
+    path = demo_path(arm, "circle", 120)
+    res = track(arm, path.poses, objective=objective)
+    assert res.success.all() and res.reconfigurations.size == 0, objective
+    assert res.max_step < 0.1, (objective, res.max_step)
+
+
 def test_elbow_points_and_kim_jacobian_match_pinocchio(
     arms: dict, rng: np.random.Generator
 ) -> None:

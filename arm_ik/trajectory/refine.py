@@ -145,9 +145,11 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
         if it == 0:  # the route's q may come from an unwrapped swivel: evaluate it here once
             q_fd, _, _ = p.branches(rows, np.stack([phi, phi + h], axis=1), b)
             q, q_h = q_fd[rows, 0, b], q_fd[rows, 1, b]
+            q_h = np.where(np.isfinite(q_h), q_h, q)  # b may not exist at phi + h: no slope
         else:  # q is already the closed form at phi (the accepted step's, or the relabelled)
             q_fd, _, _ = p.branches(rows, (phi + h)[:, None], b)
             q_h = q_fd[rows, 0, b]
+            q_h = np.where(np.isfinite(q_h), q_h, q)
         g = (q_h - q) / h[:, None]
         res = p.residual(b, phi, q)
         dres = (p.residual(b, phi + h, q_h) - res) / h
@@ -258,13 +260,12 @@ def local(p: Problem, route: Route) -> Route:
                                   + d2 * mask[ff].reshape((ff.size, *ones)))  # fmt: skip
 
             c = cost_of(sol_q)  # (F, 4, 8)
-            if p.scorer.ctx.name != "smooth":
-                fr = np.broadcast_to(f[:, None, None], c.shape)
-                br = np.broadcast_to(np.arange(8), c.shape)
-                ph = np.broadcast_to(cand[:, :, None], c.shape)
-                c = c + p.scorer.objective(p.frames[fr.ravel()], br.ravel(), ph.ravel(),
-                                           sol_q.reshape(-1, 7)).reshape(c.shape)  # fmt: skip
             c[~sol_valid] = np.inf
+            if p.scorer.ctx.name != "smooth":  # on valid candidates only (the others are NaN)
+                fr = np.broadcast_to(f[:, None, None], c.shape)[sol_valid]
+                br = np.broadcast_to(np.arange(8), c.shape)[sol_valid]
+                ph = np.broadcast_to(cand[:, :, None], c.shape)[sol_valid]
+                c[sol_valid] += p.scorer.objective(p.frames[fr], br, ph, sol_q[sol_valid])
             cur = cost_of(q[f]) + p.scorer.objective(p.frames[f], b[f], phi[f], q[f])
             flat = c.reshape(f.size, -1)
             k = np.argmin(flat, axis=1)
