@@ -194,6 +194,25 @@ def test_unreachable_frames_are_statuses_not_exceptions(arms: dict) -> None:
     assert np.isfinite(res.q).all()
 
 
+def test_a_single_frame_is_solved_alone_and_between_unreachable_ones(arms: dict) -> None:
+    # A run of one reachable frame: the refinement's system is 1 x 1 (SciPy's banded solver
+    # refused it with an empty off-diagonal before).
+    arm = arms["human-left"]
+    path = _path(arm, 106, 20)
+    for q0 in (None, path.q[0]):
+        res = track(arm, path.poses[0], q0=q0)  # (4, 4): T = 1
+        assert res.q.shape == (1, 7) and res.success.all() and res.joint_step.size == 0
+        assert res.position_error.max() < 1e-12
+    assert np.abs(track(arm, path.poses[0], q0=path.q[0]).q[0] - path.q[0]).max() < 1e-6
+    poses = np.array(path.poses)
+    poses[8:11, :3, 3] += [2.0, 0.0, 0.0]
+    poses[12:14, :3, 3] += [2.0, 0.0, 0.0]  # frame 11 reachable, alone
+    for objective in ("smooth", "manipulability"):
+        res = track(arm, poses, q0=path.q[0], objective=objective)
+        assert res.success[11] and not res.success[8:11].any() and not res.success[12:14].any()
+        assert res.success[:8].all() and res.success[14:].all()
+
+
 def test_reach_task_line_closes_the_feasible_set(arms: dict) -> None:
     """The docs' straight reach with a fixed palm: the wrist limits close the feasible set."""
     from arm_ik.analytic.reach import EXAMPLE_END, EXAMPLE_START, PALM_FORWARD_FINGERS_UP

@@ -170,7 +170,9 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
             band = np.zeros((2, n))
             band[1] = diag * (1.0 + mu) + 1e-12
             band[0, 1:] = off
-            delta = np.clip(solveh_banded(band, -grad), -MAX_TURN, MAX_TURN)
+            # One frame: a 1 × 1 system (SciPy's banded solver refuses an empty off-diagonal).
+            step = -grad / band[1] if n == 1 else solveh_banded(band, -grad)
+            delta = np.clip(step, -MAX_TURN, MAX_TURN)
             phi_n = np.clip(phi + delta, lo, hi)
             q_all, valid = _at(p, phi_n, b)
             q_n = q_all[rows, b]
