@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 
 import arm_ik
+import arm_ik.trajectory.candidates as candidates
 from arm_ik.trajectory import random_joint_path
 
 ARMS = ("paper", "human-left", "human-right")
@@ -70,7 +71,7 @@ class Meter:
         self.calls = 0
         self.evaluations = 0  # (pose, swivel, elbow sign) triples
         self.partitioned = 0  # poses of swivel_partition
-        tracker, candidates = sys.modules["arm_ik.trajectory.tracker"], candidates_module()
+        tracker = sys.modules["arm_ik.trajectory.tracker"]
         kernels = candidates.kernels()
         self._patch(tracker, "all_solutions", lambda a, out: 2 * int(np.asarray(out.swivel).size))
         self._patch(tracker, "swivel_partition", None)
@@ -96,12 +97,6 @@ class Meter:
             return out
 
         setattr(owner, name, timed)
-
-
-def candidates_module() -> Any:
-    import arm_ik.trajectory.candidates as candidates
-
-    return candidates
 
 
 def load_reference(ref: str) -> Callable[..., Any]:

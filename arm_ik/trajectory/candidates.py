@@ -96,6 +96,15 @@ class Prepared:
                                    np.require(elbows, np.bool_, ("C", "W")))  # fmt: skip
 
 
+def usable_elbows(valid: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Per frame, the elbow signs with a valid sample: ``valid`` (T, J, 8) → (T, 2).
+
+    Every feasible piece of every branch is sampled, so a sign without one has no feasible
+    swivel at that frame.
+    """
+    return np.asarray(valid.reshape(*valid.shape[:2], 2, 4).any(axis=(1, 3)))
+
+
 _KERNELS: list[ModuleType] = []
 
 

@@ -50,7 +50,7 @@ from arm_ik.analytic import compiled
 from arm_ik.model import Arm
 from arm_ik.numeric import TWO_PI, wrap
 from arm_ik.trajectory import objectives
-from arm_ik.trajectory.candidates import Prepared, alignment, kernels
+from arm_ik.trajectory.candidates import Prepared, alignment, kernels, usable_elbows
 from arm_ik.trajectory.objectives import Context
 
 BIN_WIDTH = math.radians(3.0)
@@ -216,8 +216,7 @@ def sweep(
     costs = (w, weighted, scorer.step.threshold, STEEP_STEP, RECONFIGURE_PENALTY)
     bins = (BIN_WIDTH, N_BINS, SHEET_WIDTH, N_SHEETS)
     spread = np.array(SPREAD)
-    # The elbow signs valid at some sample of each frame (every feasible piece is sampled).
-    sampled = np.asarray(valid_all.reshape(*valid_all.shape[:2], 2, 4).any(axis=(1, 3)))
+    sampled = usable_elbows(valid_all)
     n = rows.size
     history: list[States] = []
     st = _start(scorer, int(frames[0]), samples[0], q_all[0], valid_all[0], q_prev)

@@ -46,6 +46,7 @@ from arm_ik.trajectory.candidates import (
     evaluate_table,
     feasible_samples,
     singular_samples,
+    usable_elbows,
     window_samples,
 )
 from arm_ik.trajectory.objectives import DEFAULT_WEIGHT, OBJECTIVES
@@ -204,8 +205,7 @@ def track(
             pinned = True
     reachable: NDArray[np.bool_] = np.asarray(valid.any(axis=(1, 2)))
     prepared = Prepared.of(arm, targets)
-    # The elbow signs with a valid sample at each frame (every feasible piece is sampled).
-    sampled = np.asarray(valid.reshape(n, -1, 2, 4).any(axis=(1, 3)))
+    sampled = usable_elbows(valid)
     ctx = objectives.context(arm, targets, comps, objective, down=down, head=head)
     scorer = Scorer(arm, ctx, float(weight), StepCost(wts, threshold))
 
