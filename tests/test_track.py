@@ -138,6 +138,75 @@ def test_paths_with_a_steep_step_get_a_sweep_from_the_far_end(
     assert res.joint_step.max() <= 0.1, f"{name} {seed=}: {why}"
 
 
+def test_the_polish_step_solves_the_free_frames_with_the_fixed_ones_held() -> None:
+    # refine._bounded_step: a frame with equal bounds (a pinned q0) stays put, a frame whose
+    # solution leaves its bounds is held at the bound it crossed, and the others solve the
+    # system given those (clipping the free solution instead was wrong by their coupling).
+    from arm_ik.trajectory.refine import _bounded_step
+
+    rng = np.random.default_rng(7)
+    n = 30
+    off = rng.uniform(-1.0, 1.0, n - 1)
+    diag = np.abs(np.concatenate([[0.0], off])) + np.abs(np.concatenate([off, [0.0]])) + 0.5
+    a = np.diag(diag) + np.diag(off, 1) + np.diag(off, -1)  # diagonally dominant: SPD
+    band = np.stack([np.concatenate([[0.0], off]), diag])
+    grad = rng.normal(0.0, 1.0, n)
+    lo, hi = np.full(n, -0.3), np.full(n, 0.3)
+    lo[0] = hi[0] = 0.0  # pinned
+    x = _bounded_step(band, grad, lo, hi)
+    assert x[0] == 0.0 and (lo <= x).all() and (x <= hi).all()
+    fixed = (x == lo) | (x == hi)
+    assert 1 < fixed.sum() < n  # the bounds are active somewhere, not everywhere
+    free = ~fixed
+    np.testing.assert_allclose((a @ x + grad)[free], 0.0, atol=1e-12)
+    # Without active bounds it is the plain solve.
+    wide = _bounded_step(band, grad, np.full(n, -1e9), np.full(n, 1e9))
+    np.testing.assert_allclose(wide, np.linalg.solve(a, -grad), atol=1e-10)
+
+
+@pytest.mark.parametrize(("name", "seed"), [("paper", 0), ("human-left", 3)])
+def test_the_refined_route_is_a_stationary_point_of_its_cost(
+    arms: dict, name: str, seed: int
+) -> None:
+    # The polish is a Newton method (central differences of q(φ) to second order, the fixed
+    # and jumping frames held): it converges to where the route's cost Σ|Δq|² no longer
+    # changes to first order in any frame's swivel that is free to move (inside its feasible
+    # piece, its branch continuous there). Measured (max |derivative| / scale): paper 0,
+    # 2.3e-7; human-left 3, 4.0e-10. The Gauss–Newton polish of 53374aa left 5.4e-2 on
+    # human-left 3 (it converged linearly, at relative gains of ~1e-5 per iteration, and
+    # stopped at its 30 iterations). Where frames rest near a joint's ±π wrap the approach is
+    # slower (paper 5: 7.9e-5 at frames near the end), so that case is not asserted here.
+    arm = arms[name]
+    path = _path(arm, seed, 200)
+    res = track(arm, path.poses, q0=path.q[0])
+    assert res.success.all() and res.reconfigurations.size == 0
+    rows = np.arange(len(res))
+
+    def at(offset: float) -> tuple[np.ndarray, np.ndarray]:
+        sol = all_solutions(arm, path.poses, res.swivel + offset)
+        return sol.q[rows, res.branch], sol.valid[rows, res.branch]
+
+    h, wall = 1e-6, 1e-4
+    (q_m, ok_m), (q_p, ok_p) = at(-h), at(h)
+    (w_m, in_m), (w_p, in_p) = at(-wall), at(wall)
+    # Free: valid and continuous within ±wall (not on a limit), and every joint 0.01 rad or
+    # more from ±π: the closed form wraps there, and the route may rest against that wall or
+    # approach it by halved moves (refine.HALVINGS), converging more slowly.
+    inside = ok_m & ok_p & in_m & in_p & (np.abs(w_p - w_m).max(axis=1) < 0.1)
+    inside &= (np.abs(res.q) < math.pi - 0.01).all(axis=1)
+    inside[0] = False  # q0 pinned
+    g = (q_p - q_m) / (2 * h)  # ∂q_t/∂φ_t
+    prev = np.vstack([path.q[:1], res.q[:-1]])
+    nxt = np.vstack([res.q[1:], res.q[-1:]])
+    last = rows == len(res) - 1
+    grad = ((res.q - prev) * g).sum(axis=1) - ((nxt - res.q) * g).sum(axis=1) * ~last
+    scale = np.abs(g).sum(axis=1) * np.abs(res.q - prev).max()
+    assert inside.sum() > 100
+    assert np.abs(grad[inside]).max() <= 1e-6 * max(scale.max(), 1e-12), (
+        f"{name} {seed=}: {np.abs(grad[inside]).max():.3g}"
+    )
+
+
 def test_a_path_through_a_singular_window_changes_label_continuously(arms: dict) -> None:
     # Paper seed 92 (bench, 200 frames) passes 0.26° from the shoulder's alignment at frame 7;
     # its branch label swaps 1 -> 3 at frame 8 and the joints turn ~1 rad per mrad of swivel.
@@ -502,5 +571,7 @@ def test_an_arm_with_a_base_tracks_world_poses_like_root_poses(arms: dict) -> No
     res_root = track(root, path.poses, q0=path.q[0])
     res_world = track(world, np.asarray(world.base) @ path.poses, q0=path.q[0])
     assert res_world.success.all()
-    assert np.abs(res_world.q - res_root.q).max() < 1e-9
+    # The poses differ by round-off (the base product); the polish's end point follows it
+    # (measured 2.2e-9 rad with the Newton polish, which stops at a relative gain of 1e-10).
+    assert np.abs(res_world.q - res_root.q).max() < 1e-8
     assert np.abs(world.fk(res_world.q) - world.base @ path.poses).max() < 1e-12

@@ -6,14 +6,20 @@ closed form (the exact solver's kernel, through
 :meth:`~arm_ik.trajectory.candidates.Prepared.branches`), so every frame stays exact to
 round-off:
 
-* :func:`polish` — Gauss–Newton on all swivels at once, each kept inside its branch's feasible
-  piece. The cost is ``Σ m_t |W^{1/2}(q_{t+1} − q_t)|² + w Σ r_t²`` (``W`` the joint weights,
+* :func:`polish` — Newton on all swivels at once, each kept inside its branch's feasible piece.
+  The cost is ``Σ m_t |W^{1/2}(q_{t+1} − q_t)|² + w Σ r_t²`` (``W`` the joint weights,
   ``m_t = 0`` on a reconfiguration step, whose jump the search has already made as small as it
-  could), its Jacobian ``∂q_t/∂φ_t`` by forward differences; the normal equations are
-  tridiagonal (one swivel per frame, neighbours coupled), solved in O(T) with Levenberg–Marquardt
-  damping. A step is kept only if it lowers the cost and makes no continuous step exceed the
-  threshold; after each step every frame may switch to the valid branch at its swivel that
-  joins its neighbours best (how labels swap at a singular crossing).
+  could); ``∂q_t/∂φ_t`` and ``∂²q_t/∂φ_t²`` by central differences, so the Hessian has the
+  curvature of the closed form as well as the Gauss–Newton term (the cost's residuals, the
+  joint steps, do not vanish at the optimum, and Gauss–Newton alone converged linearly, at
+  relative gains of 1e-5 per iteration). The normal equations are tridiagonal (one swivel per
+  frame, neighbours coupled), solved in O(T) with Levenberg–Marquardt damping scaled by the
+  Gauss–Newton diagonal. A frame whose move would leave its piece is fixed at the piece's end
+  and the others solved again (a pinned ``q0`` is such a frame); a frame whose move jumps (a
+  joint wrapping at ±π) moves half as far, then is held. A step is kept only if it lowers the
+  cost and makes no continuous step exceed the threshold; after each step every frame may
+  switch to the valid branch at its swivel that joins its neighbours best (how labels swap at
+  a singular crossing).
 * :func:`local` — where a step is still much larger than the path's typical step (at a
   spherical joint's singularity the joints are very sensitive to the swivel), a pattern search
   on those frames alone, frames of one parity at a time (each frame's cost then depends on fixed
@@ -29,12 +35,26 @@ from numpy.typing import NDArray
 
 from arm_ik.model import Arm
 from arm_ik.trajectory.candidates import Components, Prepared
-from arm_ik.trajectory.search import FD_STEP, MAX_TURN, Route, Scorer
+from arm_ik.trajectory.search import MAX_TURN, Route, Scorer
 
 POLISH_ITERATIONS = 30
-"""Gauss–Newton iterations of :func:`polish` at most."""
+"""Newton iterations of :func:`polish` at most."""
 EDGE = 1e-7
 """How far [rad] inside its feasible piece a polished swivel stays (at most half the piece)."""
+CURVE_STEP = 1e-4
+"""Central-difference step [rad] of ``∂q/∂φ`` and ``∂²q/∂φ²`` in :func:`polish`."""
+ACTIVE_ROUNDS = 4
+"""Solves at most per step of :func:`polish` (each fixes the frames that left their bounds)."""
+TRIALS = 6
+"""Levenberg–Marquardt dampings tried per iteration of :func:`polish` (×10 each)."""
+JUMP = 3.0
+"""A frame whose trial configuration differs from the linear prediction by more than this
+[rad] (or is not valid) jumped: a joint wrapped at ±π, by 2π less its move (a fast continuous
+turn near a singularity is not a jump)."""
+HALVINGS = 8
+"""Times a jumping frame's move is halved within one trial; after them it is held."""
+CONVERGED = 1e-9
+""":func:`polish` stops when no frame's trial move exceeds this [rad] and none lowers the cost."""
 LOCAL_RADIUS = (0.2, 1e-9)
 """First and last radius [rad] of the pattern search of :func:`local`."""
 LOCAL_FACTOR = 2.0
@@ -127,9 +147,7 @@ def _steps(q: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> Route:
-    """Gauss–Newton on the swivels of ``route`` (see the module docstring)."""
-    from scipy.linalg import solveh_banded  # SciPy only when tracking: import arm_ik stays light
-
+    """Newton on the swivels of ``route`` (see the module docstring)."""
     n = route.swivel.size
     rows = np.arange(n)
     phi, b, q = route.swivel.copy(), route.branch.copy(), route.q.copy()
@@ -139,49 +157,74 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
     lo, hi = _boxes(p, b, phi)
     res = p.residual(b, phi, q)
     cost = p.total(q, res, mask)
-    mu = 1e-3
+    mu = 1.0  # short first steps: the route's own basin (Newton from 1e-3 left it)
     for it in range(iterations):
-        h = np.where(phi + FD_STEP <= hi, FD_STEP, -FD_STEP)
+        h = CURVE_STEP
         if it == 0:  # the route's q may come from an unwrapped swivel: evaluate it here once
-            q_fd, _, _ = p.branches(rows, np.stack([phi, phi + h], axis=1), b)
-            q, q_h = q_fd[rows, 0, b], q_fd[rows, 1, b]
-            q_h = np.where(np.isfinite(q_h), q_h, q)  # b may not exist at phi + h: no slope
+            q_fd, _, _ = p.branches(rows, np.stack([phi, phi - h, phi + h], axis=1), b)
+            q, q_m, q_p = q_fd[rows, 0, b], q_fd[rows, 1, b], q_fd[rows, 2, b]
         else:  # q is already the closed form at phi (the accepted step's, or the relabelled)
-            q_fd, _, _ = p.branches(rows, (phi + h)[:, None], b)
-            q_h = q_fd[rows, 0, b]
-            q_h = np.where(np.isfinite(q_h), q_h, q)
-        g = (q_h - q) / h[:, None]
+            q_fd, _, _ = p.branches(rows, np.stack([phi - h, phi + h], axis=1), b)
+            q_m, q_p = q_fd[rows, 0, b], q_fd[rows, 1, b]
+        has_m, has_p = np.isfinite(q_m).all(axis=1), np.isfinite(q_p).all(axis=1)
+        both = (has_m & has_p)[:, None]
+        # b may not exist on one side (an end of its elbow's existence): a one-sided slope
+        q_m = np.where(has_m[:, None], q_m, q)
+        q_p = np.where(has_p[:, None], q_p, q)
+        span = np.where(both[:, 0], 2.0 * h, np.where(has_m | has_p, h, 1.0))
+        g = (q_p - q_m) / span[:, None]
+        curve = np.where(both, (q_p - 2.0 * q + q_m) / h**2, 0.0)
         res = p.residual(b, phi, q)
-        dres = (p.residual(b, phi + h, q_h) - res) / h
+        dres = (p.residual(b, phi + h, q_p) - p.residual(b, phi - h, q_m)) / span
         e = np.diff(q, axis=0)
         wg = wts * g
         gg = (wg * g).sum(axis=1)
         diag, grad = dres**2, res * dres
         diag[1:] += gg[1:] * mask
         diag[:-1] += gg[:-1] * mask
+        gauss = diag.copy()  # the Gauss–Newton part, positive: the damping's scale
+        diag[1:] += (wts * e * curve[1:]).sum(axis=1) * mask
+        diag[:-1] -= (wts * e * curve[:-1]).sum(axis=1) * mask
         grad[1:] += (wg[1:] * e).sum(axis=1) * mask
         grad[:-1] -= (wg[:-1] * e).sum(axis=1) * mask
         if p.q_prev is not None:
-            diag[0] += gg[0]
+            gauss[0] += gg[0]
+            diag[0] += gg[0] + (wts * (q[0] - p.q_prev) * curve[0]).sum()
             grad[0] += (wg[0] * (q[0] - p.q_prev)).sum()
         off = -(wg[:-1] * g[1:]).sum(axis=1) * mask
         improved = False
-        for _ in range(6):
+        # Per frame, the move allowed this step: the box, then halved towards where a move
+        # jumped (a joint wrapping at ±π, the branch lost): the closed form is discontinuous
+        # there, and the frame approaches that wall without crossing it.
+        lo_d, hi_d = np.maximum(lo - phi, -MAX_TURN), np.minimum(hi - phi, MAX_TURN)
+        for _ in range(TRIALS):
             band = np.zeros((2, n))
-            band[1] = diag * (1.0 + mu) + 1e-12
+            band[1] = diag + mu * gauss + 1e-12
             band[0, 1:] = off
-            # One frame: a 1 × 1 system (SciPy's banded solver refuses an empty off-diagonal).
-            step = -grad / band[1] if n == 1 else solveh_banded(band, -grad)
-            delta = np.clip(step, -MAX_TURN, MAX_TURN)
-            phi_n = np.clip(phi + delta, lo, hi)
-            q_all, valid = _at(p, phi_n, b)
-            q_n = q_all[rows, b]
-            ok = valid[rows, b]
+            try:
+                for k in range(HALVINGS + 1):
+                    delta = _bounded_step(band, grad, lo_d, hi_d)
+                    phi_n = np.clip(phi + delta, lo, hi)
+                    q_all, valid = _at(p, phi_n, b)
+                    q_n, ok = q_all[rows, b], valid[rows, b]
+                    linear = q + g * (phi_n - phi)[:, None]
+                    jumped = ~ok | (np.abs(q_n - linear).max(axis=1) > JUMP)
+                    if not jumped.any():
+                        break
+                    # Half as far, towards the discontinuity; after HALVINGS, held.
+                    keep = 0.5 if k < HALVINGS - 1 else 0.0
+                    hi_d = np.where(jumped & (delta > 0), keep * delta, hi_d)
+                    lo_d = np.where(jumped & (delta < 0), keep * delta, lo_d)
+            except np.linalg.LinAlgError:  # not positive definite: damp more
+                mu *= 10.0
+                continue
             phi_n, q_n = np.where(ok, phi_n, phi), np.where(ok[:, None], q_n, q)
             res_n = p.residual(b, phi_n, q_n)
             cost_n = p.total(q_n, res_n, mask)
             if cost_n < cost and (_steps(q_n)[mask] <= threshold).all():
                 improved = True
+                break
+            if np.abs(phi_n - phi).max() <= CONVERGED:  # no move left that lowers the cost
                 break
             mu *= 10.0
         if not improved:
@@ -193,6 +236,44 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
         if gain < 1e-10:
             break
     return Route(phi, b, q)
+
+
+def _bounded_step(
+    band: NDArray[np.float64], grad: NDArray[np.float64], lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+) -> NDArray[np.float64]:  # fmt: skip
+    """The step ``x`` in ``[lo, hi]`` solving ``A x = −grad`` (``A`` tridiagonal, SciPy's ``band``).
+
+    A frame whose bounds are equal (pinned) is fixed; a frame whose solution leaves its bounds
+    is fixed at the bound it crossed and the others are solved again (at most
+    :data:`ACTIVE_ROUNDS` times), so the free frames' steps account for the fixed ones.
+    Clipping the free solution instead makes every step of a path with a fixed frame wrong by
+    that frame's coupling.
+    """
+    from scipy.linalg import solveh_banded  # SciPy only when tracking: import arm_ik stays light
+
+    n = grad.size
+    fixed = lo >= hi
+    x_fixed = np.where(fixed, np.minimum(lo, hi), 0.0)
+    x = x_fixed
+    for _ in range(ACTIVE_ROUNDS):
+        d, off, r = band[1].copy(), band[0, 1:].copy(), -grad
+        r = r - np.concatenate([[0.0], np.where(fixed[:-1], off * x_fixed[:-1], 0.0)])
+        r = r - np.concatenate([np.where(fixed[1:], off * x_fixed[1:], 0.0), [0.0]])
+        off = np.where(fixed[:-1] | fixed[1:], 0.0, off)
+        d, r = np.where(fixed, 1.0, d), np.where(fixed, x_fixed, r)
+        if n == 1:  # a 1 × 1 system (SciPy's banded solver refuses an empty off-diagonal)
+            if d[0] <= 0:
+                raise np.linalg.LinAlgError("not positive definite")
+            x = r / d
+        else:
+            x = solveh_banded(np.stack([np.concatenate([[0.0], off]), d]), r)
+        out = ~fixed & ((x < lo) | (x > hi))
+        if not out.any():
+            return np.asarray(x)
+        x_fixed = np.where(out, np.clip(x, lo, hi), x_fixed)
+        fixed = fixed | out
+    return np.asarray(np.clip(x, lo, hi))
 
 
 def _relabel(
