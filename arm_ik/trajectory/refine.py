@@ -51,10 +51,18 @@ JUMP = 3.0
 """A frame whose trial configuration differs from the linear prediction by more than this
 [rad] (or is not valid) jumped: a joint wrapped at ±π, by 2π less its move (a fast continuous
 turn near a singularity is not a jump)."""
+WALL_SHARE = 0.99
+"""Share of the way to a joint's estimated ±π wrap a frame moves in one step of :func:`polish`."""
 HALVINGS = 8
 """Times a jumping frame's move is halved within one trial; after them it is held."""
-CONVERGED = 1e-9
-""":func:`polish` stops when no frame's trial move exceeds this [rad] and none lowers the cost."""
+GAIN = 1e-8
+""":func:`polish` stops after a step that lowers the cost by less than this share (Newton's
+next step would gain about its square; a frame creeping towards a wrap or a piece's end gains
+less and less)."""
+CONVERGED = 1e-8
+""":func:`polish` stops after a step that moves no frame further than this [rad] (a frame against
+a wrap creeps towards it by ever smaller moves), or when no trial move this large lowers the
+cost."""
 LOCAL_RADIUS = (0.2, 1e-9)
 """First and last radius [rad] of the pattern search of :func:`local`."""
 LOCAL_FACTOR = 2.0
@@ -158,7 +166,11 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
     res = p.residual(b, phi, q)
     cost = p.total(q, res, mask)
     mu = 1.0  # short first steps: the route's own basin (Newton from 1e-3 left it)
+    # Where each frame's branch wraps at ±π, as far as the moves found it (absolute swivels).
+    wall_lo, wall_hi, wall_b = np.full(n, -np.inf), np.full(n, np.inf), b.copy()
     for it in range(iterations):
+        moved_b = b != wall_b  # a relabelled frame's walls are another branch's
+        wall_lo[moved_b], wall_hi[moved_b], wall_b = -np.inf, np.inf, b.copy()
         h = CURVE_STEP
         if it == 0:  # the route's q may come from an unwrapped swivel: evaluate it here once
             q_fd, _, _ = p.branches(rows, np.stack([phi, phi - h, phi + h], axis=1), b)
@@ -196,7 +208,8 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
         # Per frame, the move allowed this step: the box, then halved towards where a move
         # jumped (a joint wrapping at ±π, the branch lost): the closed form is discontinuous
         # there, and the frame approaches that wall without crossing it.
-        lo_d, hi_d = np.maximum(lo - phi, -MAX_TURN), np.minimum(hi - phi, MAX_TURN)
+        lo_d = np.maximum(np.maximum(lo - phi, -MAX_TURN), WALL_SHARE * (wall_lo - phi))
+        hi_d = np.minimum(np.minimum(hi - phi, MAX_TURN), WALL_SHARE * (wall_hi - phi))
         for _ in range(TRIALS):
             band = np.zeros((2, n))
             band[1] = diag + mu * gauss + 1e-12
@@ -211,10 +224,19 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
                     jumped = ~ok | (np.abs(q_n - linear).max(axis=1) > JUMP)
                     if not jumped.any():
                         break
-                    # Half as far, towards the discontinuity; after HALVINGS, held.
-                    keep = 0.5 if k < HALVINGS - 1 else 0.0
-                    hi_d = np.where(jumped & (delta > 0), keep * delta, hi_d)
-                    lo_d = np.where(jumped & (delta < 0), keep * delta, lo_d)
+                    # The wrap, by the linear estimate where it lies within the move, else
+                    # somewhere before it: the frame goes WALL_SHARE of the way to the
+                    # estimate the first time, half as far after that; after HALVINGS, held.
+                    est = _to_wrap(q, g, np.sign(delta))
+                    seen = jumped & (est < np.abs(delta))
+                    reach = np.where(seen, est, np.abs(delta)) * np.sign(delta)
+                    up, down = jumped & (delta > 0), jumped & (delta < 0)
+                    wall_hi = np.where(up, np.minimum(wall_hi, phi + reach), wall_hi)
+                    wall_lo = np.where(down, np.maximum(wall_lo, phi + reach), wall_lo)
+                    cap = np.where(seen & (k == 0), WALL_SHARE * reach, 0.5 * delta)
+                    cap = cap if k < HALVINGS - 1 else np.zeros(n)
+                    hi_d = np.where(up, np.minimum(hi_d, cap), hi_d)
+                    lo_d = np.where(down, np.maximum(lo_d, cap), lo_d)
             except np.linalg.LinAlgError:  # not positive definite: damp more
                 mu *= 10.0
                 continue
@@ -230,12 +252,27 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
         if not improved:
             break
         gain = (cost - cost_n) / max(cost, 1e-300)
+        step_size = float(np.abs(phi_n - phi).max())
         phi, q, cost, mu = phi_n, q_n, cost_n, max(mu / 10.0, 1e-9)
         b, q, cost = _relabel(p, phi, b, q, q_all, valid, mask, cost)
         lo, hi = _boxes(p, b, phi)
-        if gain < 1e-10:
+        if gain < GAIN or step_size <= CONVERGED:
             break
     return Route(phi, b, q)
+
+
+def _to_wrap(
+    q: NDArray[np.float64], g: NDArray[np.float64], direction: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Per frame, the swivel distance [rad] at which a joint reaches ±π along ``direction``.
+
+    ``direction`` (N,) is ±1; the estimate is linear in the slopes ``g`` (N, 7) (``inf`` where
+    no joint moves towards ±π).
+    """
+    s = g * direction[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d = np.where(s > 0, (np.pi - q) / s, np.where(s < 0, (q + np.pi) / -s, np.inf))
+    return np.asarray(np.where(d >= 0, d, np.inf).min(axis=1))
 
 
 def _bounded_step(
