@@ -164,7 +164,7 @@ def test_the_polish_step_solves_the_free_frames_with_the_fixed_ones_held() -> No
     np.testing.assert_allclose(wide, np.linalg.solve(a, -grad), atol=1e-10)
 
 
-@pytest.mark.parametrize(("name", "seed"), [("paper", 0), ("human-left", 3)])
+@pytest.mark.parametrize(("name", "seed"), [("paper", 0), ("paper", 5), ("human-left", 3)])
 def test_the_refined_route_is_a_stationary_point_of_its_cost(
     arms: dict, name: str, seed: int
 ) -> None:
@@ -172,10 +172,9 @@ def test_the_refined_route_is_a_stationary_point_of_its_cost(
     # and jumping frames held): it converges to where the route's cost Σ|Δq|² no longer
     # changes to first order in any frame's swivel that is free to move (inside its feasible
     # piece, its branch continuous there). Measured (max |derivative| / scale): paper 0,
-    # 2.3e-7; human-left 3, 4.0e-10. The Gauss–Newton polish of 53374aa left 5.4e-2 on
-    # human-left 3 (it converged linearly, at relative gains of ~1e-5 per iteration, and
-    # stopped at its 30 iterations). Where frames rest near a joint's ±π wrap the approach is
-    # slower (paper 5: 7.9e-5 at frames near the end), so that case is not asserted here.
+    # 1.2e-13; paper 5, 5.9e-10; human-left 3, 1.6e-9. The Gauss–Newton polish of 53374aa
+    # left 5.4e-2 on human-left 3 (it converged linearly, at relative gains of ~1e-5 per
+    # iteration, and stopped at its 30 iterations).
     arm = arms[name]
     path = _path(arm, seed, 200)
     res = track(arm, path.poses, q0=path.q[0])
@@ -572,6 +571,6 @@ def test_an_arm_with_a_base_tracks_world_poses_like_root_poses(arms: dict) -> No
     res_world = track(world, np.asarray(world.base) @ path.poses, q0=path.q[0])
     assert res_world.success.all()
     # The poses differ by round-off (the base product); the polish's end point follows it
-    # (measured 2.2e-9 rad with the Newton polish, which stops at a relative gain of 1e-10).
+    # (measured 2.3e-9 rad with the Newton polish, which stops at a relative gain of 1e-8).
     assert np.abs(res_world.q - res_root.q).max() < 1e-8
     assert np.abs(world.fk(res_world.q) - world.base @ path.poses).max() < 1e-12

@@ -4,7 +4,7 @@
 * :mod:`~arm_ik.trajectory.candidates`: each frame's feasible pieces per branch and the swivel
   samples inside them;
 * :mod:`~arm_ik.trajectory.search`: dynamic programming over branch × swivel bin;
-* :mod:`~arm_ik.trajectory.refine`: Gauss–Newton on the swivels, local search at large steps;
+* :mod:`~arm_ik.trajectory.refine`: Newton on the swivels, local search at large steps;
 * :mod:`~arm_ik.trajectory.objectives`: ``"smooth"``, ``"centre"``, ``"potential"``,
   ``"manipulability"``;
 * :mod:`~arm_ik.trajectory.result`: :class:`TrackResult`;

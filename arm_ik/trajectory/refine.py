@@ -16,7 +16,8 @@ round-off:
   frame, neighbours coupled), solved in O(T) with Levenberg–Marquardt damping scaled by the
   Gauss–Newton diagonal. A frame whose move would leave its piece is fixed at the piece's end
   and the others solved again (a pinned ``q0`` is such a frame); a frame whose move jumps (a
-  joint wrapping at ±π) moves half as far, then is held. A step is kept only if it lowers the
+  joint wrapping at ±π) goes most of the way to the wrap as its slopes estimate it, then half
+  as far, then is held, and stays short of that wrap in later steps. A step is kept only if it lowers the
   cost and makes no continuous step exceed the threshold; after each step every frame may
   switch to the valid branch at its swivel that joins its neighbours best (how labels swap at
   a singular crossing).
@@ -41,8 +42,10 @@ POLISH_ITERATIONS = 30
 """Newton iterations of :func:`polish` at most."""
 EDGE = 1e-7
 """How far [rad] inside its feasible piece a polished swivel stays (at most half the piece)."""
-CURVE_STEP = 1e-4
-"""Central-difference step [rad] of ``∂q/∂φ`` and ``∂²q/∂φ²`` in :func:`polish`."""
+CURVE_STEP = 1e-6
+"""Central-difference step [rad] of ``∂q/∂φ`` and ``∂²q/∂φ²`` in :func:`polish` (within a
+spherical joint's singular window the joints turn by up to π within a fraction of a degree of
+swivel: 1e-4 rad straddled such windows)."""
 ACTIVE_ROUNDS = 4
 """Solves at most per step of :func:`polish` (each fixes the frames that left their bounds)."""
 TRIALS = 6
@@ -178,9 +181,11 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
         else:  # q is already the closed form at phi (the accepted step's, or the relabelled)
             q_fd, _, _ = p.branches(rows, np.stack([phi - h, phi + h], axis=1), b)
             q_m, q_p = q_fd[rows, 0, b], q_fd[rows, 1, b]
-        has_m, has_p = np.isfinite(q_m).all(axis=1), np.isfinite(q_p).all(axis=1)
+        # One-sided where b does not exist on a side (an end of its elbow's existence) or the
+        # side is beyond the frame's piece (where its label may swap at a singularity).
+        has_m = np.isfinite(q_m).all(axis=1) & (phi - h >= lo)
+        has_p = np.isfinite(q_p).all(axis=1) & (phi + h <= hi)
         both = (has_m & has_p)[:, None]
-        # b may not exist on one side (an end of its elbow's existence): a one-sided slope
         q_m = np.where(has_m[:, None], q_m, q)
         q_p = np.where(has_p[:, None], q_p, q)
         span = np.where(both[:, 0], 2.0 * h, np.where(has_m | has_p, h, 1.0))
