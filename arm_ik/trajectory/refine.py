@@ -17,10 +17,10 @@ round-off:
   Gauss–Newton diagonal. A frame whose move would leave its piece is fixed at the piece's end
   and the others solved again (a pinned ``q0`` is such a frame); a frame whose move jumps (a
   joint wrapping at ±π) goes most of the way to the wrap as its slopes estimate it, then half
-  as far, then is held, and stays short of that wrap in later steps. A step is kept only if it lowers the
-  cost and makes no continuous step exceed the threshold; after each step every frame may
-  switch to the valid branch at its swivel that joins its neighbours best (how labels swap at
-  a singular crossing).
+  as far, then is held, and stays short of that wrap in later steps. A step is kept only if it
+  lowers the cost and makes no continuous step exceed the threshold; after each step every
+  frame may switch to the valid branch at its swivel that joins its neighbours best (how labels
+  swap at a singular crossing).
 * :func:`local` — where a step is still much larger than the path's typical step (at a
   spherical joint's singularity the joints are very sensitive to the swivel), a pattern search
   on those frames alone, frames of one parity at a time (each frame's cost then depends on fixed
@@ -174,24 +174,11 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
     for it in range(iterations):
         moved_b = b != wall_b  # a relabelled frame's walls are another branch's
         wall_lo[moved_b], wall_hi[moved_b], wall_b = -np.inf, np.inf, b.copy()
-        h = CURVE_STEP
-        if it == 0:  # the route's q may come from an unwrapped swivel: evaluate it here once
-            q_fd, _, _ = p.branches(rows, np.stack([phi, phi - h, phi + h], axis=1), b)
-            q, q_m, q_p = q_fd[rows, 0, b], q_fd[rows, 1, b], q_fd[rows, 2, b]
-        else:  # q is already the closed form at phi (the accepted step's, or the relabelled)
-            q_fd, _, _ = p.branches(rows, np.stack([phi - h, phi + h], axis=1), b)
-            q_m, q_p = q_fd[rows, 0, b], q_fd[rows, 1, b]
-        # One-sided where b does not exist on a side (an end of its elbow's existence) or the
-        # side is beyond the frame's piece (where its label may swap at a singularity).
-        has_m = np.isfinite(q_m).all(axis=1) & (phi - h >= lo)
-        has_p = np.isfinite(q_p).all(axis=1) & (phi + h <= hi)
-        both = (has_m & has_p)[:, None]
-        q_m = np.where(has_m[:, None], q_m, q)
-        q_p = np.where(has_p[:, None], q_p, q)
-        span = np.where(both[:, 0], 2.0 * h, np.where(has_m | has_p, h, 1.0))
+        q, q_m, q_p, span = _around(p, phi, b, q, lo, hi, first=it == 0)
         g = (q_p - q_m) / span[:, None]
-        curve = np.where(both, (q_p - 2.0 * q + q_m) / h**2, 0.0)
-        res = p.residual(b, phi, q)
+        curve = np.where((span == 2.0 * CURVE_STEP)[:, None], (q_p - 2.0 * q + q_m) / CURVE_STEP**2,
+                         0.0)  # fmt: skip
+        res, h = p.residual(b, phi, q), CURVE_STEP
         dres = (p.residual(b, phi + h, q_p) - p.residual(b, phi - h, q_m)) / span
         e = np.diff(q, axis=0)
         wg = wts * g
@@ -210,8 +197,8 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
             grad[0] += (wg[0] * (q[0] - p.q_prev)).sum()
         off = -(wg[:-1] * g[1:]).sum(axis=1) * mask
         improved = False
-        # Per frame, the move allowed this step: the box, then halved towards where a move
-        # jumped (a joint wrapping at ±π, the branch lost): the closed form is discontinuous
+        # Per frame, the move allowed this step: the box, short of the wraps found so far, and
+        # shortened again where a move jumps (_shorten): the closed form is discontinuous
         # there, and the frame approaches that wall without crossing it.
         lo_d = np.maximum(np.maximum(lo - phi, -MAX_TURN), WALL_SHARE * (wall_lo - phi))
         hi_d = np.minimum(np.minimum(hi - phi, MAX_TURN), WALL_SHARE * (wall_hi - phi))
@@ -229,19 +216,8 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
                     jumped = ~ok | (np.abs(q_n - linear).max(axis=1) > JUMP)
                     if not jumped.any():
                         break
-                    # The wrap, by the linear estimate where it lies within the move, else
-                    # somewhere before it: the frame goes WALL_SHARE of the way to the
-                    # estimate the first time, half as far after that; after HALVINGS, held.
-                    est = _to_wrap(q, g, np.sign(delta))
-                    seen = jumped & (est < np.abs(delta))
-                    reach = np.where(seen, est, np.abs(delta)) * np.sign(delta)
-                    up, down = jumped & (delta > 0), jumped & (delta < 0)
-                    wall_hi = np.where(up, np.minimum(wall_hi, phi + reach), wall_hi)
-                    wall_lo = np.where(down, np.maximum(wall_lo, phi + reach), wall_lo)
-                    cap = np.where(seen & (k == 0), WALL_SHARE * reach, 0.5 * delta)
-                    cap = cap if k < HALVINGS - 1 else np.zeros(n)
-                    hi_d = np.where(up, np.minimum(hi_d, cap), hi_d)
-                    lo_d = np.where(down, np.maximum(lo_d, cap), lo_d)
+                    lo_d, hi_d, wall_lo, wall_hi = _shorten(q, g, phi, delta, jumped, k, lo_d, hi_d,
+                                                            wall_lo, wall_hi)  # fmt: skip
             except np.linalg.LinAlgError:  # not positive definite: damp more
                 mu *= 10.0
                 continue
@@ -264,6 +240,58 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
         if gain < GAIN or step_size <= CONVERGED:
             break
     return Route(phi, b, q)
+
+
+def _around(
+    p: Problem, phi: NDArray[np.float64], b: NDArray[np.int64], q: NDArray[np.float64],
+    lo: NDArray[np.float64], hi: NDArray[np.float64], *, first: bool,
+) -> tuple[NDArray[np.float64], ...]:  # fmt: skip
+    """The route's branches at ``phi`` ± :data:`CURVE_STEP`: ``(q, q_minus, q_plus, span)``.
+
+    ``span`` is the swivel between the two (``2h``; ``h`` where one side is ``q`` itself, the
+    branch not existing there or the side beyond the frame's piece, where its label may swap at
+    a singularity; 1 with neither, a slope of 0). On the first iteration ``q`` is evaluated at
+    ``phi`` too (the route's may come from an unwrapped swivel); after, it is already the
+    closed form there.
+    """
+    h, rows = CURVE_STEP, np.arange(phi.size)
+    if first:
+        q_fd, _, _ = p.branches(rows, np.stack([phi, phi - h, phi + h], axis=1), b)
+        q, q_m, q_p = q_fd[rows, 0, b], q_fd[rows, 1, b], q_fd[rows, 2, b]
+    else:
+        q_fd, _, _ = p.branches(rows, np.stack([phi - h, phi + h], axis=1), b)
+        q_m, q_p = q_fd[rows, 0, b], q_fd[rows, 1, b]
+    has_m = np.isfinite(q_m).all(axis=1) & (phi - h >= lo)
+    has_p = np.isfinite(q_p).all(axis=1) & (phi + h <= hi)
+    span = np.where(has_m & has_p, 2.0 * h, np.where(has_m | has_p, h, 1.0))
+    return (q, np.where(has_m[:, None], q_m, q), np.where(has_p[:, None], q_p, q),
+            np.asarray(span))  # fmt: skip
+
+
+def _shorten(
+    q: NDArray[np.float64], g: NDArray[np.float64], phi: NDArray[np.float64],
+    delta: NDArray[np.float64], jumped: NDArray[np.bool_], k: int, lo_d: NDArray[np.float64],
+    hi_d: NDArray[np.float64], wall_lo: NDArray[np.float64], wall_hi: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], ...]:  # fmt: skip
+    """Shorter moves for the frames whose move ``delta`` jumped (round ``k`` of a trial).
+
+    The wrap lies at the slopes' linear estimate where that is within the move, else somewhere
+    before the move's end: it becomes the frame's wall (``wall_lo``/``wall_hi``, absolute
+    swivels). The frame then goes :data:`WALL_SHARE` of the way to the estimate in the first
+    round, half as far in the later ones, and after :data:`HALVINGS` it is held. Returns the
+    new ``(lo_d, hi_d, wall_lo, wall_hi)``.
+    """
+    est = _to_wrap(q, g, np.sign(delta))
+    seen = jumped & (est < np.abs(delta))
+    reach = np.where(seen, est, np.abs(delta)) * np.sign(delta)
+    up, down = jumped & (delta > 0), jumped & (delta < 0)
+    wall_hi = np.where(up, np.minimum(wall_hi, phi + reach), wall_hi)
+    wall_lo = np.where(down, np.maximum(wall_lo, phi + reach), wall_lo)
+    cap = np.where(seen & (k == 0), WALL_SHARE * reach, 0.5 * delta)
+    if k >= HALVINGS - 1:
+        cap = np.zeros_like(cap)
+    return (np.where(down, np.maximum(lo_d, cap), lo_d), np.where(up, np.minimum(hi_d, cap), hi_d),
+            wall_lo, wall_hi)  # fmt: skip
 
 
 def _to_wrap(
