@@ -190,7 +190,7 @@ def test_the_refined_route_is_a_stationary_point_of_its_cost(
     (w_m, in_m), (w_p, in_p) = at(-wall), at(wall)
     # Free: valid and continuous within ±wall (not on a limit), and every joint 0.01 rad or
     # more from ±π: the closed form wraps there, and the route may rest against that wall or
-    # approach it by halved moves (refine.HALVINGS), converging more slowly.
+    # approach it by shortened moves (refine._shorten), converging more slowly.
     inside = ok_m & ok_p & in_m & in_p & (np.abs(w_p - w_m).max(axis=1) < 0.1)
     inside &= (np.abs(res.q) < math.pi - 0.01).all(axis=1)
     inside[0] = False  # q0 pinned

@@ -174,10 +174,7 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
     for it in range(iterations):
         moved_b = b != wall_b  # a relabelled frame's walls are another branch's
         wall_lo[moved_b], wall_hi[moved_b], wall_b = -np.inf, np.inf, b.copy()
-        q, q_m, q_p, span = _around(p, phi, b, q, lo, hi, first=it == 0)
-        g = (q_p - q_m) / span[:, None]
-        curve = np.where((span == 2.0 * CURVE_STEP)[:, None], (q_p - 2.0 * q + q_m) / CURVE_STEP**2,
-                         0.0)  # fmt: skip
+        q, q_m, q_p, span, g, curve = _around(p, phi, b, q, lo, hi, first=it == 0)
         res, h = p.residual(b, phi, q), CURVE_STEP
         dres = (p.residual(b, phi + h, q_p) - p.residual(b, phi - h, q_m)) / span
         e = np.diff(q, axis=0)
@@ -246,13 +243,14 @@ def _around(
     p: Problem, phi: NDArray[np.float64], b: NDArray[np.int64], q: NDArray[np.float64],
     lo: NDArray[np.float64], hi: NDArray[np.float64], *, first: bool,
 ) -> tuple[NDArray[np.float64], ...]:  # fmt: skip
-    """The route's branches at ``phi`` ± :data:`CURVE_STEP`: ``(q, q_minus, q_plus, span)``.
+    """The route's branches around ``phi``: ``(q, q_minus, q_plus, span, slope, curvature)``.
 
-    ``span`` is the swivel between the two (``2h``; ``h`` where one side is ``q`` itself, the
-    branch not existing there or the side beyond the frame's piece, where its label may swap at
-    a singularity; 1 with neither, a slope of 0). On the first iteration ``q`` is evaluated at
-    ``phi`` too (the route's may come from an unwrapped swivel); after, it is already the
-    closed form there.
+    ``q_minus`` and ``q_plus`` are at ``phi`` ∓ :data:`CURVE_STEP` and ``span`` is the swivel
+    between them (``2h``; ``h`` where one side is ``q`` itself, the branch not existing there or
+    the side beyond the frame's piece, where its label may swap at a singularity; 1 with
+    neither, a slope of 0); the curvature ``∂²q/∂φ²`` is 0 unless both sides are. On the first
+    iteration ``q`` is evaluated at ``phi`` too (the route's may come from an unwrapped swivel);
+    after, it is already the closed form there.
     """
     h, rows = CURVE_STEP, np.arange(phi.size)
     if first:
@@ -263,9 +261,11 @@ def _around(
         q_m, q_p = q_fd[rows, 0, b], q_fd[rows, 1, b]
     has_m = np.isfinite(q_m).all(axis=1) & (phi - h >= lo)
     has_p = np.isfinite(q_p).all(axis=1) & (phi + h <= hi)
-    span = np.where(has_m & has_p, 2.0 * h, np.where(has_m | has_p, h, 1.0))
-    return (q, np.where(has_m[:, None], q_m, q), np.where(has_p[:, None], q_p, q),
-            np.asarray(span))  # fmt: skip
+    both = has_m & has_p
+    span = np.where(both, 2.0 * h, np.where(has_m | has_p, h, 1.0))
+    q_m, q_p = np.where(has_m[:, None], q_m, q), np.where(has_p[:, None], q_p, q)
+    curve = np.where(both[:, None], (q_p - 2.0 * q + q_m) / h**2, 0.0)
+    return q, q_m, q_p, span, (q_p - q_m) / span[:, None], curve
 
 
 def _shorten(
