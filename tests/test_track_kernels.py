@@ -13,8 +13,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import arm_ik
-from arm_ik.analytic import all_solutions, srs_geometry
-from arm_ik.trajectory import search
+from arm_ik.analytic import all_solutions, compiled, srs_geometry, swivel_of
+from arm_ik.trajectory import random_joint_path, search
 from arm_ik.trajectory.candidates import Prepared, alignment, kernels
 from arm_ik.trajectory.search import StepCost
 
@@ -123,3 +123,46 @@ def test_alignment_is_the_spherical_joints_rotation_chain(root: arm_ik.Arm) -> N
              * Rotation.from_rotvec(axes[k] * q[:, k, None]))  # fmt: skip
         want = r.apply(axes[k]) @ axes[i]
         np.testing.assert_allclose(value, want, rtol=0.0, atol=1e-14)
+
+
+def test_a_held_step_across_a_wrap_gets_a_move_on_the_wrapped_residual() -> None:
+    # Paper seed 492 (fresh seeds 400-599): q3 = 3.07 rad at frame 0, and at the same swivel in
+    # frame 1 the branch is at q3 = -3.14, across the wrap. The Gauss-Newton move on that
+    # residual (2pi in it) is meaningless; the move on the residual wrapped into [-pi, pi) is
+    # stated here in numpy and must be a successor, the continuous one.
+    arm = arm_ik.load_arm("paper")
+    root = arm.in_root()
+    path = random_joint_path(arm, 200, np.random.default_rng(492))  # the benchmark's length
+    poses = arm.to_root(path.poses[:2])
+    q0 = path.q[0]
+    phi0 = float(swivel_of(root, q0))
+    fd = search.FD_STEP
+    sol = all_solutions(root, poses[1:2], np.array([[phi0, phi0 + fd]]))
+    held, ahead, exists = sol.q[0, 0], sol.q[0, 1], sol.exists[0, 0]
+    r = held - q0
+    wrapped = r - 2 * math.pi * np.floor(r / (2 * math.pi) + 0.5)
+    size = np.where(exists, (wrapped**2).sum(axis=1), np.inf)
+    near = int(np.argmin(size))
+    assert np.abs(r[near]).max() > math.pi  # the nearest branch is across a wrap
+    g = (ahead[near] - held[near]) / fd
+    move = phi0 + np.clip(-(g @ wrapped[near]) / (g @ g), -search.MAX_TURN, search.MAX_TURN)
+
+    k = kernels()
+    c = compiled.arm_constants(root)
+    prepared = Prepared.of(root, poses)
+    none = np.zeros(0)
+    out = k.successors(
+        c.joints, c.limits, prepared.data, 1, np.array([True, False]), np.array([phi0]),
+        q0[None].copy(), np.zeros(1), none, np.zeros((0, 7)), np.zeros(0, dtype=np.int64),
+        np.zeros(0, dtype=bool), np.ones(1, dtype=bool), np.ones(7), False, 0.25,
+        search.STEEP_STEP, search.RECONFIGURE_PENALTY, fd, search.MAX_TURN,
+        np.array(search.SPREAD), search.CONTINUED_BRANCHES,
+    )  # fmt: skip
+    phi, q = out[0], out[2]
+    at = np.flatnonzero(np.abs(phi - move) < 1e-12)
+    assert at.size, f"no successor at the wrapped move {move}"
+    gaps = np.abs(q[at] - q0).max(axis=1)
+    assert gaps.min() < 0.05  # continuous: the generating path's step is 0.0285 rad
+    assert np.abs(q[at[np.argmin(gaps)]] - path.q[1]).max() < 0.01
+    # (Without it, every state the search kept at frame 1 was 0.27 rad or more from the
+    # generating configuration, and the route reconfigured there: docs/trajectories.md.)

@@ -159,14 +159,58 @@ def step_cost(
 
 
 @_jit
+def _wrapped_move(
+    here: np.ndarray, ahead: np.ndarray, exists: np.ndarray, target: np.ndarray,
+    fd_step: float, max_turn: float,
+) -> float:  # fmt: skip
+    """The Gauss–Newton move [rad] towards ``target`` (7,) on the residual wrapped into [−π, π).
+
+    Of the branches ``here`` (8, 7) (``ahead``: at the swivel plus ``fd_step``), the one nearest
+    the target with angles compared modulo 2π; NaN unless it differs from the target by more
+    than π in a joint. The target then lies across that joint's wrap at ±π, where the move on
+    the plain residual (which holds the 2π) is meaningless; this one heads for the swivel at
+    which the joint stays on the target's side.
+    """
+    two_pi = 2.0 * math.pi
+    near, near_size, across = -1, math.inf, False
+    for b in range(8):
+        if not exists[b]:
+            continue
+        size = 0.0
+        wraps = False
+        for j in range(7):
+            r = here[b, j] - target[j]
+            rw = r - two_pi * math.floor(r / two_pi + 0.5)
+            size += rw * rw
+            wraps = wraps or abs(r) > math.pi
+        if size < near_size:
+            near, near_size, across = b, size, wraps
+    if not across:
+        return math.nan
+    gg = 0.0
+    gr = 0.0
+    for j in range(7):
+        g = (ahead[near, j] - here[near, j]) / fd_step
+        r = here[near, j] - target[j]
+        r = r - two_pi * math.floor(r / two_pi + 0.5)
+        gg += g * g
+        gr += g * r
+    if not gg > 0:
+        return math.nan
+    return min(max(-gr / gg, -max_turn), max_turn)
+
+
+@_jit
 def _newton(
     jt: np.ndarray, lim: np.ndarray, ws: tuple, live: bool, elbows: np.ndarray,
     phi: np.ndarray, target: np.ndarray, k_best: int, fd_step: float, max_turn: float,
+    wrapped: bool,
 ) -> tuple:  # fmt: skip
     """The 8 branches at swivels ``phi`` (M,) and Gauss–Newton moves towards ``target`` (M, 7).
 
     Returns ``(q (M, 8, 7), valid (M, 8), moved (P,), row (P,))``: for each swivel, the moves
-    of its ``k_best`` branches of least predicted joint change (:func:`search._newton`).
+    of its ``k_best`` branches of least predicted joint change and, with ``wrapped``, the move
+    across a joint's ±π wrap where there is one (:func:`_wrapped_move`).
     """
     m = phi.size
     sw = np.empty(2 * m)
@@ -174,8 +218,8 @@ def _newton(
         sw[i] = phi[i]
         sw[m + i] = phi[i] + fd_step
     q, exists, valid = one_pose(jt, lim, ws, live, sw, elbows)
-    moved = np.empty(m * k_best)
-    row = np.empty(m * k_best, dtype=np.int64)
+    moved = np.empty(m * (k_best + 1 if wrapped else k_best))
+    row = np.empty(moved.size, dtype=np.int64)
     left = np.empty(8)
     delta = np.empty(8)
     g = np.empty(7)
@@ -205,6 +249,12 @@ def _newton(
                 moved[p] = phi[i] + delta[b]
                 row[p] = i
                 p += 1
+        if wrapped:
+            d = _wrapped_move(q[i], q[m + i], exists[i], target[i], fd_step, max_turn)
+            if d == d:  # not NaN
+                moved[p] = phi[i] + d
+                row[p] = i
+                p += 1
     return q[:m], valid[:m], moved[:p], row[:p]
 
 
@@ -219,8 +269,9 @@ def successors(
 ) -> tuple:  # fmt: skip
     """Every candidate state of frame ``t`` from the states ``(phi, q, cost)`` of frame ``t − 1``.
 
-    Continuations (held swivels; one Gauss–Newton move for the ``continued`` best branches; a
-    second one from there, spread by ``spread``), then the frame's samples ``(sample_phi,
+    Continuations (held swivels; one Gauss–Newton move for the ``continued`` best branches and
+    one across a joint's ±π wrap where the nearest branch lies across one; a second move from
+    each, spread by ``spread``), then the frame's samples ``(sample_phi,
     sample_q, sample_branch)``, each from the state that makes it cheapest (window samples,
     ``in_window``, only from states ``near`` an alignment).
 
@@ -233,12 +284,12 @@ def successors(
     ws = workspace()
     live = _load(ws, prep, t)
     held_q, held_valid, moved, row = _newton(jt, lim, ws, live, elbows, phi, q, continued,
-                                             fd_step, max_turn)  # fmt: skip
+                                             fd_step, max_turn, True)  # fmt: skip
     target = np.empty((moved.size, 7))
     for p in range(moved.size):
         target[p] = q[row[p]]
     moved_q, moved_valid, moved2, row2 = _newton(jt, lim, ws, live, elbows, moved, target, 1,
-                                                 fd_step, max_turn)  # fmt: skip
+                                                 fd_step, max_turn, False)  # fmt: skip
     n2 = moved2.size
     n_spread = 1 + spread.size
     last_phi = np.empty(n2 * n_spread)

@@ -9,7 +9,9 @@ swivels), at most ``max_states`` of them. The successors of frame ``t + 1`` are
 * **continuations** of every state: its swivel held, and its swivel moved by one Gauss–Newton
   step that cancels the joint motion the hand imposes (``Δφ = −g·r/|g|²`` with ``r`` the joint
   change at the held swivel and ``g = ∂q/∂φ``, by a forward difference), for its two best
-  branches, a second such step from there, and that swivel spread by :data:`SPREAD` — so a
+  branches and, where the branch nearest the state (angles compared modulo 2π) is across a
+  joint's ±π wrap from it, on the residual wrapped into [−π, π) (the plain one holds the 2π);
+  a second such step from each, and that swivel spread by :data:`SPREAD` — so a
   path can drift continuously in swivel, which a fixed grid would make a staircase of jumps,
   and the states keep a band of swivels around the least-motion one (a least-motion path that
   heads into a joint limit, or a joint at ±π, then has neighbours that do not);
