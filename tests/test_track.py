@@ -138,18 +138,23 @@ def test_paths_with_a_steep_step_get_a_sweep_from_the_far_end(
     assert res.joint_step.max() <= 0.1, f"{name} {seed=}: {why}"
 
 
-def test_a_first_step_across_a_joints_wrap_is_followed(arms: dict) -> None:
-    # Paper seed 492 (fresh seeds 400-599): q0 has q3 = 3.07 rad, and at q0's swivel in frame 1
-    # the branch is across q3's wrap at ±π (q3 = -3.14). Before the search's move on the
-    # wrapped residual (kernels._wrapped_move), no state of frame 1 came within 0.27 rad of the
-    # generating path (0.0285 rad from q0) and the route reconfigured there: a 0.2995 rad step,
-    # 8.28x the generating path's largest.
+@pytest.mark.parametrize(
+    ("seed", "why"),
+    [(492, "fresh (400-599): a 0.2995 rad reconfiguration out of q0, 8.28x"),
+     (921, "fresh (800-999), found after the move: a 3.132 rad flip at frame 4, 172x")],
+)  # fmt: skip
+def test_steps_across_a_joints_wrap_are_followed(arms: dict, seed: int, why: str) -> None:
+    # Paper seed 492: q0 has q3 = 3.07 rad, and at q0's swivel in frame 1 the branch is across
+    # q3's wrap at ±π (q3 = -3.14). Before the search's move on the wrapped residual
+    # (kernels._wrapped_move), no state of frame 1 came within 0.27 rad of the generating path
+    # (0.0285 rad from q0) and the route reconfigured there. Seed 921 (q7 at 3.08 rad) was
+    # first run, with both versions, after the move was in the code.
     arm = arms["paper"]
-    path = _path(arm, 492, 200)
+    path = _path(arm, seed, 200)
     res = track(arm, path.poses, q0=path.q[0])
-    assert res.success.all() and res.reconfigurations.size == 0
-    assert res.max_step <= GOAL_RATIO * path.max_step, f"{res.max_step=}"
-    assert res.joint_step.max() <= 0.1
+    assert res.success.all() and res.reconfigurations.size == 0, f"{seed=}: {why}"
+    assert res.max_step <= GOAL_RATIO * path.max_step, f"{seed=} {res.max_step=}: {why}"
+    assert res.joint_step.max() <= 0.1, f"{seed=}: {why}"
 
 
 def test_the_polish_step_solves_the_free_frames_with_the_fixed_ones_held() -> None:
