@@ -52,6 +52,7 @@ from arm_ik.capability.validate import (
 from arm_ik.catalog import models_dir
 from arm_ik.cli import main
 from arm_ik.exceptions import InvalidInputError, OutputError, OutputInUseError
+from arm_ik.sweep import integrity
 from arm_ik.sweep.targets import so3_orientations
 
 SPECS = {
@@ -264,6 +265,32 @@ def test_interrupted_map_resumes_to_the_same_map(
     summary = build_map(arm, spec, tmp_path / "m", progress=False)
     assert summary.chunks_computed == 27 - 5 and "5 of 27 chunks resumed" in summary.line()
     ref, got = _arrays(maps["human-so3"]), _arrays(tmp_path / "m")
+    assert all(ref[k].tobytes() == got[k].tobytes() for k in ref)
+
+
+def test_a_record_left_half_written_by_a_dead_worker_is_removed(
+    maps: dict[str, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # A worker killed while it writes a chunk record leaves that record's temporary file (the
+    # chunk is then computed by another worker). Seen once in CI, where test_cluster_maps kills
+    # a busy worker: the finished map kept ".000009.json.<pid>-<hex>.tmp". Here the dead
+    # writer's file appears mid-run, after the store was opened (which removes older ones).
+    spec = SPECS["human-so3"]
+    arm = load_arm(spec.model)
+    out = tmp_path / "m"
+    real = capmap_tasks.compute_chunk
+    left = out / "capmap_chunks" / f".000003.json.999999-dead0000{integrity.TMP_SUFFIX}"
+
+    def dying_writer(*args: object, **kwargs: object) -> object:
+        if not left.exists():
+            left.write_text('{"index": 3')  # cut off mid-write
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(capmap_tasks, "compute_chunk", dying_writer)
+    summary = build_map(arm, spec, out, progress=False)
+    assert summary.chunks_computed == 27
+    assert not list(out.rglob(f"*{integrity.TMP_SUFFIX}")), "temporary files left"
+    ref, got = _arrays(maps["human-so3"]), _arrays(out)
     assert all(ref[k].tobytes() == got[k].tobytes() for k in ref)
 
 

@@ -273,9 +273,16 @@ class MapStore:
         return sums
 
     def finish(self, summary: Mapping[str, Any], markdown: str) -> None:
-        """Mark the store complete and write the summary files."""
+        """Mark the store complete and write the summary files.
+
+        Every chunk is done, so a temporary file left now is a dead writer's (a worker killed
+        while it wrote a chunk record, whose chunk another worker then wrote): it is removed,
+        as :meth:`open` removes those of a killed run.
+        """
         import zarr
 
+        for d in (self.out, self.chunks_dir):
+            integrity.remove_temporaries(d)
         self.group.attrs.update({"complete": True, "summary": dict(summary)})
         self._group = None
         zarr.open_group(self.path, mode="r")  # re-read: the attributes parse
