@@ -21,7 +21,8 @@ solved, no step larger than 1.5× the generating path's largest, no step > 0.1 r
 time per frame. For ``track`` it also counts the closed-form work (elbow evaluations: pose ×
 swivel × elbow sign, :class:`Meter`; and poses partitioned by ``swivel_partition``) and splits
 its time into the time inside compiled code and the exact solver and the rest, so the time
-with faster kernels can be bounded.
+with faster kernels can be bounded. ``--json`` also holds, per solver, every path's seed and
+largest step ratio (``seeds``, ``ratios``), so that two runs compare path by path.
 
 Usage::
 
@@ -224,6 +225,9 @@ def run_arm(name: str, args: argparse.Namespace, meter: Meter) -> dict[str, Any]
     if reference:
         out[reference]["failing_paths"] = [i for i, r in zip(seeds, rows[reference], strict=True)
                                            if not r["goal"]]  # fmt: skip
+    for solver, r in rows.items():  # per path, in seed order: two runs compare path by path
+        out[solver]["seeds"] = list(seeds)
+        out[solver]["ratios"] = [x["ratio"] for x in r]
     return out
 
 
