@@ -183,7 +183,9 @@ def test_the_polish_step_solves_the_free_frames_with_the_fixed_ones_held() -> No
     np.testing.assert_allclose(wide, np.linalg.solve(a, -grad), atol=1e-10)
 
 
-@pytest.mark.parametrize(("name", "seed"), [("paper", 0), ("paper", 5), ("human-left", 3)])
+@pytest.mark.parametrize(
+    ("name", "seed"), [("paper", 0), ("paper", 5), ("human-left", 3), ("human-left", 9)]
+)
 def test_the_refined_route_is_a_stationary_point_of_its_cost(
     arms: dict, name: str, seed: int
 ) -> None:
@@ -191,9 +193,11 @@ def test_the_refined_route_is_a_stationary_point_of_its_cost(
     # and jumping frames held): it converges to where the route's cost Σ|Δq|² no longer
     # changes to first order in any frame's swivel that is free to move (inside its feasible
     # piece, its branch continuous there). Measured (max |derivative| / scale): paper 0,
-    # 1.2e-13; paper 5, 5.9e-10; human-left 3, 1.6e-9. The Gauss–Newton polish of 53374aa
-    # left 5.4e-2 on human-left 3 (it converged linearly, at relative gains of ~1e-5 per
-    # iteration, and stopped at its 30 iterations).
+    # 1.2e-13; paper 5, 5.9e-10; human-left 3, 1.6e-9; human-left 9, 5.5e-12. The Gauss–Newton
+    # polish of 53374aa left 5.4e-2 on human-left 3 (it converged linearly, at relative gains
+    # of ~1e-5 per iteration, and stopped at its 30 iterations); the Newton polish of 2de1479
+    # left 6.3e-5 on human-left 9, where frames at the end of their piece were solved free
+    # each step (their one-sided rows drew their neighbours to their bounds, and it crept).
     arm = arms[name]
     path = _path(arm, seed, 200)
     res = track(arm, path.poses, q0=path.q[0])

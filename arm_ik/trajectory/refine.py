@@ -15,11 +15,12 @@ round-off:
   relative gains of 1e-5 per iteration). The normal equations are tridiagonal (one swivel per
   frame, neighbours coupled), solved in O(T) with Levenberg–Marquardt damping scaled by the
   Gauss–Newton diagonal. A frame whose move would leave its piece is fixed at the piece's end
-  and the others solved again (a pinned ``q0`` is such a frame); a frame whose move jumps (a
-  joint wrapping at ±π) goes most of the way to the wrap as its slopes estimate it, then half
-  as far, then is held, and stays short of that wrap in later steps. A step is kept only if it
-  lowers the cost and makes no continuous step exceed the threshold; after each step every
-  frame may switch to the valid branch at its swivel that joins its neighbours best (how labels
+  and the others solved again (a pinned ``q0`` is such a frame), and a frame already at its
+  piece's end whose gradient points out of the piece is held before the solve (projected
+  Newton); a frame whose move jumps (a joint wrapping at ±π) goes most of the way to the wrap
+  as its slopes estimate it, then half as far, then is held, and stays short of that wrap in
+  later steps. A step is kept only if it lowers the cost and makes no continuous step exceed
+  the threshold; after each step every frame may switch to the valid branch at its swivel that joins its neighbours best (how labels
   swap at a singular crossing).
 * :func:`local` — where a step is still much larger than the path's typical step (at a
   spherical joint's singularity the joints are very sensitive to the swivel), a pattern search
@@ -199,6 +200,12 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
         # there, and the frame approaches that wall without crossing it.
         lo_d = np.maximum(np.maximum(lo - phi, -MAX_TURN), WALL_SHARE * (wall_lo - phi))
         hi_d = np.minimum(np.minimum(hi - phi, MAX_TURN), WALL_SHARE * (wall_hi - phi))
+        # A frame at a bound whose gradient points out of it is held before the solve (projected
+        # Newton): solved free, its row (one-sided differences, no curvature) drew its
+        # neighbours to their bounds too, and the polish crept (human-left seed 8: 30
+        # iterations at relative gains ~1e-6, 8 of 20 such paths; 8-18 iterations held).
+        held = ((lo_d >= 0.0) & (grad > 0.0)) | ((hi_d <= 0.0) & (grad < 0.0))
+        lo_d, hi_d = np.where(held, 0.0, lo_d), np.where(held, 0.0, hi_d)
         for _ in range(TRIALS):
             band = np.zeros((2, n))
             band[1] = diag + mu * gauss + 1e-12
