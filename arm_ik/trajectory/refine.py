@@ -20,8 +20,8 @@ round-off:
   Newton); a frame whose move jumps (a joint wrapping at ±π) goes most of the way to the wrap
   as its slopes estimate it, then half as far, then is held, and stays short of that wrap in
   later steps. A step is kept only if it lowers the cost and makes no continuous step exceed
-  the threshold; after each step every frame may switch to the valid branch at its swivel that joins its neighbours best (how labels
-  swap at a singular crossing).
+  the threshold; after each step every frame may switch to the valid branch at its swivel
+  that joins its neighbours best (how labels swap at a singular crossing).
 * :func:`local` — where a step is still much larger than the path's typical step (at a
   spherical joint's singularity the joints are very sensitive to the swivel), a pattern search
   on those frames alone, frames of one parity at a time (each frame's cost then depends on fixed
