@@ -157,6 +157,18 @@ def test_steps_across_a_joints_wrap_are_followed(arms: dict, seed: int, why: str
     assert res.joint_step.max() <= 0.1, f"{seed=}: {why}"
 
 
+def test_a_path_ending_on_a_joint_limit_is_followed(arms: dict) -> None:
+    # Human-left seed 768 (untouched seeds 600-799): the route slides along q7's lower limit
+    # (-pi/4) to the last frame. With those frames solved free in the polish (before it held a
+    # frame at its piece's end whose gradient points out), the last step was 0.0437 rad, 1.70x
+    # the generating path's largest; now 0.99x.
+    arm = arms["human-left"]
+    path = _path(arm, 768, 200)
+    res = track(arm, path.poses, q0=path.q[0])
+    assert res.success.all() and res.reconfigurations.size == 0
+    assert res.max_step <= GOAL_RATIO * path.max_step, f"{res.max_step=}"
+
+
 def test_the_polish_step_solves_the_free_frames_with_the_fixed_ones_held() -> None:
     # refine._bounded_step: a frame with equal bounds (a pinned q0) stays put, a frame whose
     # solution leaves its bounds is held at the bound it crossed, and the others solve the
