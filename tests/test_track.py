@@ -51,6 +51,15 @@ def _path(arm: arm_ik.Arm, seed: int, n: int = FRAMES) -> arm_ik.trajectory.Hand
     return random_joint_path(arm, n, np.random.default_rng(seed))
 
 
+def _follows(arm: arm_ik.Arm, seed: int, why: str) -> None:
+    """``track`` from ``q0`` meets every goal on the benchmark-length path of ``seed``."""
+    path = _path(arm, seed, 200)
+    res = track(arm, path.poses, q0=path.q[0])
+    assert res.success.all() and res.reconfigurations.size == 0, f"{seed=}: {why}"
+    assert res.max_step <= GOAL_RATIO * path.max_step, f"{seed=} {res.max_step=}: {why}"
+    assert res.joint_step.max() <= 0.1, f"{seed=}: {why}"
+
+
 @pytest.mark.parametrize("name", ARMS)
 def test_follows_a_smooth_joint_path_exactly_and_continuously(arms: dict, name: str) -> None:
     arm = arms[name]
@@ -104,12 +113,7 @@ def test_paper_paths_lost_to_pruning_are_followed(arms: dict, seed: int, why: st
     # Random paper-arm paths (200 frames; 236 is of the held-out seeds 200-399) that the search
     # lost by pruning when it kept fewer states per frame; the default follows them
     # (search.MAX_STATES).
-    arm = arms["paper"]
-    path = _path(arm, seed, 200)
-    res = track(arm, path.poses, q0=path.q[0])
-    assert res.success.all() and res.reconfigurations.size == 0, f"{seed=}: {why}"
-    assert res.max_step <= GOAL_RATIO * path.max_step, f"{seed=} {res.max_step=}: {why}"
-    assert res.joint_step.max() <= 0.1, f"{seed=}: {why}"
+    _follows(arms["paper"], seed, why)
 
 
 @pytest.mark.parametrize(
@@ -130,12 +134,7 @@ def test_paths_with_a_steep_step_get_a_sweep_from_the_far_end(
     # they meet best, follows them. The sweep was chosen on 226 and 430; 607 and 661 were run
     # only after it. With this search (continuations at the usable elbow signs only) 430 and
     # 661 fail without the sweep; 226 and 607 are followed by the forward search alone.
-    arm = arms[name]
-    path = _path(arm, seed, 200)
-    res = track(arm, path.poses, q0=path.q[0])
-    assert res.success.all() and res.reconfigurations.size == 0, f"{name} {seed=}: {why}"
-    assert res.max_step <= GOAL_RATIO * path.max_step, f"{name} {seed=} {res.max_step=}: {why}"
-    assert res.joint_step.max() <= 0.1, f"{name} {seed=}: {why}"
+    _follows(arms[name], seed, f"{name}: {why}")
 
 
 @pytest.mark.parametrize(
@@ -149,12 +148,7 @@ def test_steps_across_a_joints_wrap_are_followed(arms: dict, seed: int, why: str
     # (kernels._wrapped_move), no state of frame 1 came within 0.27 rad of the generating path
     # (0.0285 rad from q0) and the route reconfigured there. Seed 921 (q7 at 3.08 rad) was
     # first run, with both versions, after the move was in the code.
-    arm = arms["paper"]
-    path = _path(arm, seed, 200)
-    res = track(arm, path.poses, q0=path.q[0])
-    assert res.success.all() and res.reconfigurations.size == 0, f"{seed=}: {why}"
-    assert res.max_step <= GOAL_RATIO * path.max_step, f"{seed=} {res.max_step=}: {why}"
-    assert res.joint_step.max() <= 0.1, f"{seed=}: {why}"
+    _follows(arms["paper"], seed, why)
 
 
 def test_a_path_ending_on_a_joint_limit_is_followed(arms: dict) -> None:
@@ -162,11 +156,7 @@ def test_a_path_ending_on_a_joint_limit_is_followed(arms: dict) -> None:
     # (-pi/4) to the last frame. With those frames solved free in the polish (before it held a
     # frame at its piece's end whose gradient points out), the last step was 0.0437 rad, 1.70x
     # the generating path's largest; now 0.99x.
-    arm = arms["human-left"]
-    path = _path(arm, 768, 200)
-    res = track(arm, path.poses, q0=path.q[0])
-    assert res.success.all() and res.reconfigurations.size == 0
-    assert res.max_step <= GOAL_RATIO * path.max_step, f"{res.max_step=}"
+    _follows(arms["human-left"], 768, "a route along q7's limit")
 
 
 def test_the_polish_step_solves_the_free_frames_with_the_fixed_ones_held() -> None:
