@@ -33,6 +33,7 @@ from arm_ik.analytic.kernels import (
     branches_at,
     frames,
     workspace,
+    wrap_pi,
     wrist_dots,
 )
 
@@ -171,7 +172,6 @@ def _wrapped_move(
     the plain residual (which holds the 2π) is meaningless; this one heads for the swivel at
     which the joint stays on the target's side.
     """
-    two_pi = 2.0 * math.pi
     near, near_size, across = -1, math.inf, False
     for b in range(8):
         if not exists[b]:
@@ -180,8 +180,7 @@ def _wrapped_move(
         wraps = False
         for j in range(7):
             r = here[b, j] - target[j]
-            rw = r - two_pi * math.floor(r / two_pi + 0.5)
-            size += rw * rw
+            size += wrap_pi(r) ** 2
             wraps = wraps or abs(r) > math.pi
         if size < near_size:
             near, near_size, across = b, size, wraps
@@ -191,10 +190,8 @@ def _wrapped_move(
     gr = 0.0
     for j in range(7):
         g = (ahead[near, j] - here[near, j]) / fd_step
-        r = here[near, j] - target[j]
-        r = r - two_pi * math.floor(r / two_pi + 0.5)
         gg += g * g
-        gr += g * r
+        gr += g * wrap_pi(here[near, j] - target[j])
     if not gg > 0:
         return math.nan
     return min(max(-gr / gg, -max_turn), max_turn)
