@@ -165,8 +165,7 @@ class MapStore:
         elif overwrite:
             self._remove_outputs()
         self.chunks_dir.mkdir(exist_ok=True)
-        for d in (self.out, self.chunks_dir):
-            integrity.remove_temporaries(d)  # left by a killed writer (we hold the lock)
+        self._remove_temporaries()  # left by a killed run
         state = self._store_state()
         if state == "other" and not overwrite:
             raise CapabilityMapError(
@@ -181,6 +180,11 @@ class MapStore:
         meta = {"fingerprint": self.fingerprint, "identity": self.identity,
                 "versions": versions()}  # fmt: skip
         integrity.atomic_write_text(meta_path, json.dumps(meta, indent=2) + "\n")
+
+    def _remove_temporaries(self) -> None:
+        """Delete the temporary files killed writers left (this store holds the lock)."""
+        for d in (self.out, self.chunks_dir):
+            integrity.remove_temporaries(d)
 
     def _remove_outputs(self) -> None:
         shutil.rmtree(self.path, ignore_errors=True)
@@ -281,8 +285,7 @@ class MapStore:
         """
         import zarr
 
-        for d in (self.out, self.chunks_dir):
-            integrity.remove_temporaries(d)
+        self._remove_temporaries()
         self.group.attrs.update({"complete": True, "summary": dict(summary)})
         self._group = None
         zarr.open_group(self.path, mode="r")  # re-read: the attributes parse
