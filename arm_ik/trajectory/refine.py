@@ -175,7 +175,15 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
     for it in range(iterations):
         moved_b = b != wall_b  # a relabelled frame's walls are another branch's
         wall_lo[moved_b], wall_hi[moved_b], wall_b = -np.inf, np.inf, b.copy()
-        q, q_m, q_p, span, g, curve = _around(p, phi, b, q, lo, hi, first=it == 0)
+        q, q_m, q_p, span, g, curve, wraps_m, wraps_p = _around(p, phi, b, q, lo, hi,
+                                                                 first=it == 0)  # fmt: skip
+        # A joint wraps within CURVE_STEP of the frame: a wall on that side, where the slope
+        # from the other side reaches ±π (at most CURVE_STEP away).
+        ones = np.ones(n)
+        near_lo = phi - np.minimum(_to_wrap(q, g, -ones), CURVE_STEP)
+        near_hi = phi + np.minimum(_to_wrap(q, g, ones), CURVE_STEP)
+        wall_lo = np.where(wraps_m, np.maximum(wall_lo, near_lo), wall_lo)
+        wall_hi = np.where(wraps_p, np.minimum(wall_hi, near_hi), wall_hi)
         res, h = p.residual(b, phi, q), CURVE_STEP
         dres = (p.residual(b, phi + h, q_p) - p.residual(b, phi - h, q_m)) / span
         e = np.diff(q, axis=0)
@@ -250,14 +258,22 @@ def _around(
     p: Problem, phi: NDArray[np.float64], b: NDArray[np.int64], q: NDArray[np.float64],
     lo: NDArray[np.float64], hi: NDArray[np.float64], *, first: bool,
 ) -> tuple[NDArray[np.float64], ...]:  # fmt: skip
-    """The route's branches around ``phi``: ``(q, q_minus, q_plus, span, slope, curvature)``.
+    """The route's branches around ``phi`` and where a joint wraps within the difference step.
+
+    Returns ``(q, q_minus, q_plus, span, slope, curvature, wraps_minus, wraps_plus)``.
 
     ``q_minus`` and ``q_plus`` are at ``phi`` ∓ :data:`CURVE_STEP` and ``span`` is the swivel
-    between them (``2h``; ``h`` where one side is ``q`` itself, the branch not existing there or
-    the side beyond the frame's piece, where its label may swap at a singularity; 1 with
-    neither, a slope of 0); the curvature ``∂²q/∂φ²`` is 0 unless both sides are. On the first
+    between them (``2h``; ``h`` where one side is ``q`` itself, the branch not existing there,
+    the side beyond the frame's piece, where its label may swap at a singularity, or a joint
+    wrapping at ±π between ``q`` and that side, ``wraps_minus``/``wraps_plus``; 1 with neither,
+    a slope of 0); the curvature ``∂²q/∂φ²`` is 0 unless both sides are. On the first
     iteration ``q`` is evaluated at ``phi`` too (the route's may come from an unwrapped swivel);
     after, it is already the closed form there.
+
+    A route can lie within ``h`` of a wrap over many frames (paper seed 2: ``q7`` within 8e-7
+    rad of −π at frames 88–113, pressed against it), and a difference across the wrap holds its
+    2π: slopes of ~6e6 rad/rad, which made the polish's model predict decreases that raised the
+    cost, and it crept to its iteration limit.
     """
     h, rows = CURVE_STEP, np.arange(phi.size)
     if first:
@@ -266,13 +282,16 @@ def _around(
     else:
         q_fd, _, _ = p.branches(rows, np.stack([phi - h, phi + h], axis=1), b)
         q_m, q_p = q_fd[rows, 0, b], q_fd[rows, 1, b]
-    has_m = np.isfinite(q_m).all(axis=1) & (phi - h >= lo)
-    has_p = np.isfinite(q_p).all(axis=1) & (phi + h <= hi)
+    with np.errstate(invalid="ignore"):  # NaN sides (no branch) compare False
+        wraps_m = np.abs(q_m - q).max(axis=1) > JUMP
+        wraps_p = np.abs(q_p - q).max(axis=1) > JUMP
+    has_m = np.isfinite(q_m).all(axis=1) & (phi - h >= lo) & ~wraps_m
+    has_p = np.isfinite(q_p).all(axis=1) & (phi + h <= hi) & ~wraps_p
     both = has_m & has_p
     span = np.where(both, 2.0 * h, np.where(has_m | has_p, h, 1.0))
     q_m, q_p = np.where(has_m[:, None], q_m, q), np.where(has_p[:, None], q_p, q)
     curve = np.where(both[:, None], (q_p - 2.0 * q + q_m) / h**2, 0.0)
-    return q, q_m, q_p, span, (q_p - q_m) / span[:, None], curve
+    return q, q_m, q_p, span, (q_p - q_m) / span[:, None], curve, wraps_m, wraps_p
 
 
 def _shorten(
