@@ -37,6 +37,8 @@ process (tests/test_cluster.py interrupts a sweep on a local Dask cluster)."""
 PARTS_BEFORE_SIGNAL = 4
 """Part files written before each signal is sent (of 2 × 24)."""
 POLL = 0.02  # [s]
+RESEND_AFTER = 1.0
+"""Seconds after which a signal the sweep has not acted on is sent once more [s]."""
 FK_AGREEMENT = 1e-12
 """A joint target's stored q reaches it by FK to round-off [m]."""
 
@@ -306,14 +308,37 @@ def _n_parts(out: Path) -> int:
     return sum(1 for p in parts.glob("*.parquet")) if parts.is_dir() else 0
 
 
+def _signals_of(pid: int) -> str:
+    """The process's blocked and ignored signal masks (Linux), for a failure's message."""
+    try:
+        lines = Path(f"/proc/{pid}/status").read_text().splitlines()
+    except OSError:
+        return "no /proc status"
+    return ", ".join(line for line in lines if line.startswith(("SigBlk", "SigIgn")))
+
+
 def _signal_after(proc: subprocess.Popen[bytes], out: Path, n: int, sig: int) -> int:
+    """Send ``sig`` once ``n`` parts are written; the exit code (see the assertion's text)."""
     deadline = time.monotonic() + 30
     while _n_parts(out) < n:
         assert proc.poll() is None, "the sweep ended before it could be interrupted"
         assert time.monotonic() < deadline, "no progress"
         time.sleep(POLL)
+    masks = _signals_of(proc.pid)
     proc.send_signal(sig)
-    return proc.wait(timeout=30)
+    try:
+        code = proc.wait(timeout=RESEND_AFTER)
+    except subprocess.TimeoutExpired:
+        # Pressed again, as a user would: CPython drops a KeyboardInterrupt raised while a
+        # finaliser runs. (Once, a sweep under pytest-xdist ran to its end, exit 0, after one
+        # SIGINT at 4 of 48 parts; not reproduced in 40 runs with both cores busy.)
+        proc.send_signal(sig)
+        code = proc.wait(timeout=30)
+    if sig == signal.SIGINT and code != 130:
+        err = proc.stderr.read().decode(errors="replace")[-2000:] if proc.stderr else ""
+        pytest.fail(f"exit {code} after SIGINT at {_n_parts(out)} parts; child's {masks}; "
+                    f"stderr: {err!r}")  # fmt: skip
+    return code
 
 
 def test_sigint_and_sigkill_then_rerun_equal_an_uninterrupted_run(
