@@ -318,7 +318,10 @@ def _signals_of(pid: int) -> str:
 
 
 def _signal_after(proc: subprocess.Popen[bytes], out: Path, n: int, sig: int) -> int:
-    """Send ``sig`` once ``n`` parts are written; the exit code (see the assertion's text)."""
+    """Send ``sig`` once ``n`` parts are written; the exit code.
+
+    A SIGINT whose exit is not 130 fails here, with the child's signal masks and stderr.
+    """
     deadline = time.monotonic() + 30
     while _n_parts(out) < n:
         assert proc.poll() is None, "the sweep ended before it could be interrupted"

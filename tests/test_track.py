@@ -189,13 +189,12 @@ def test_the_polish_step_solves_the_free_frames_with_the_fixed_ones_held() -> No
 def test_a_route_pressed_against_a_joints_wrap_is_polished_to_convergence(
     arms: dict, seed: int, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    # Paper seeds 2 and 5: the route rests against q7's wrap at -pi (seed 2:
-    # within 8e-7 rad of it at frames 88-113), closer than the polish's difference step. Its
-    # central differences straddled the wrap (slopes of ~6e6 rad/rad), the model predicted
-    # decreases that raised the cost, and the polish crept on to its 30 iterations; the route
-    # still changed when given more. Now a side across a wrap is left out of the difference and
-    # the wrap is the frame's wall: the polish stops by itself, and more iterations change
-    # nothing.
+    # Paper seeds 2 and 5: the route rests against q7's wrap at -pi (seed 2: within 8e-7 rad
+    # of it at frames 88-113), closer than the polish's difference step. Its central
+    # differences straddled the wrap (slopes of ~6e6 rad/rad), the model predicted decreases
+    # that raised the cost, and the polish crept on to its 30 iterations; the route still
+    # changed when given more. Now a side across a wrap is left out of the difference and the
+    # wrap is the frame's wall: the polish stops by itself, and more iterations change nothing.
     from functools import partial
 
     from arm_ik.trajectory import refine, tracker
