@@ -37,8 +37,6 @@ process (tests/test_cluster.py interrupts a sweep on a local Dask cluster)."""
 PARTS_BEFORE_SIGNAL = 4
 """Part files written before each signal is sent (of 2 × 24)."""
 POLL = 0.02  # [s]
-RESEND_AFTER = 1.0
-"""Seconds after which a signal the sweep has not acted on is sent once more [s]."""
 FK_AGREEMENT = 1e-12
 """A joint target's stored q reaches it by FK to round-off [m]."""
 
@@ -299,8 +297,20 @@ def test_identical_sweeps_are_identical(tmp_path: Path) -> None:
 
 
 def _start(out: Path) -> subprocess.Popen[bytes]:
-    return subprocess.Popen([ARM_IK, "sweep", *SIGNAL_SWEEP, "--out", str(out)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)  # fmt: skip
+    """``arm-ik sweep`` with SIGINT as a terminal leaves it, whatever started the suite.
+
+    A shell's ``cmd &`` without job control (``nohup … &``, some CI runners) starts its job with
+    SIGINT ignored, and an ignored signal stays ignored across exec: the sweep never saw the
+    Ctrl-C and ran to its end (exit 0; its SigIgn mask had SIGINT). A handled signal is reset to
+    its default across exec instead, and the child's Python then installs its KeyboardInterrupt
+    handler. (In one process, earlier test files had happened to install a handler first.)
+    """
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        return subprocess.Popen([ARM_IK, "sweep", *SIGNAL_SWEEP, "--out", str(out)],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)  # fmt: skip
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _n_parts(out: Path) -> int:
@@ -329,14 +339,7 @@ def _signal_after(proc: subprocess.Popen[bytes], out: Path, n: int, sig: int) ->
         time.sleep(POLL)
     masks = _signals_of(proc.pid)
     proc.send_signal(sig)
-    try:
-        code = proc.wait(timeout=RESEND_AFTER)
-    except subprocess.TimeoutExpired:
-        # Pressed again, as a user would: CPython drops a KeyboardInterrupt raised while a
-        # finaliser runs. (Once, a sweep under pytest-xdist ran to its end, exit 0, after one
-        # SIGINT at 4 of 48 parts; not reproduced in 40 runs with both cores busy.)
-        proc.send_signal(sig)
-        code = proc.wait(timeout=30)
+    code = proc.wait(timeout=30)
     if sig == signal.SIGINT and code != 130:
         err = proc.stderr.read().decode(errors="replace")[-2000:] if proc.stderr else ""
         pytest.fail(f"exit {code} after SIGINT at {_n_parts(out)} parts; child's {masks}; "
