@@ -299,11 +299,12 @@ def test_identical_sweeps_are_identical(tmp_path: Path) -> None:
 def _start(out: Path) -> subprocess.Popen[bytes]:
     """``arm-ik sweep`` with SIGINT as a terminal leaves it, whatever started the suite.
 
-    A shell's ``cmd &`` without job control (``nohup … &``, some CI runners) starts its job with
+    A shell's ``cmd &`` without job control (a script's, some CI runners') starts its job with
     SIGINT ignored, and an ignored signal stays ignored across exec: the sweep never saw the
     Ctrl-C and ran to its end (exit 0; its SigIgn mask had SIGINT). A handled signal is reset to
     its default across exec instead, and the child's Python then installs its KeyboardInterrupt
-    handler. (In one process, earlier test files had happened to install a handler first.)
+    handler. (Run in one process from the background, the suite still passed: an earlier test
+    file must have installed a handler first; with a file per xdist worker, not always.)
     """
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
