@@ -217,8 +217,8 @@ def test_the_refined_route_is_a_stationary_point_of_its_cost(
     # The polish is a Newton method (central differences of q(φ) to second order, the fixed
     # and jumping frames held): it converges to where the route's cost Σ|Δq|² no longer
     # changes to first order in any frame's swivel that is free to move (inside its feasible
-    # piece, its branch continuous there). Measured (max |derivative| / scale): paper 0,
-    # 1.2e-13; paper 5, 5.9e-10; human-left 3, 1.6e-9; human-left 9, 5.5e-12. The Gauss–Newton
+    # piece, its branch continuous there). Measured (max |derivative| / scale; eeafc9f): paper
+    # 0, 9.7e-12; paper 5, 1.3e-14; human-left 3, 2.4e-12; human-left 9, 5.5e-12. The Gauss–Newton
     # polish of 53374aa left 5.4e-2 on human-left 3 (it converged linearly, at relative gains
     # of ~1e-5 per iteration, and stopped at its 30 iterations); the Newton polish of 2de1479
     # left 6.3e-5 on human-left 9, where frames at the end of their piece were solved free
