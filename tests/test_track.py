@@ -284,6 +284,43 @@ def test_max_joint_step_is_respected(arms: dict) -> None:
     assert res.joint_step.max() <= cap and res.reconfigurations.size == 0
 
 
+def test_a_refinement_never_makes_a_jump_or_lets_one_grow(
+    arms: dict, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The refinements leave jumps out of their cost (the search made them as small as it could).
+    # Human-left seed 7 from its q0 with the potential objective: the search's route was
+    # continuous (largest step 0.152 rad), the pattern search made a step of 0.264 rad, above
+    # the 0.25 rad threshold, and the polish after it grew that uncosted step into a 1.199 rad
+    # "reconfiguration" at frame 1. Checked on every call: no step of a refined route exceeds
+    # the threshold or, where it was a jump already (the hand jumps at frame 30), its own size.
+    from arm_ik.trajectory import refine, tracker
+
+    worst: list[float] = []
+
+    def checked(step):
+        def run(p, route, **kwargs):
+            out = step(p, route, **kwargs)
+            cap = np.maximum(np.abs(np.diff(route.q, axis=0)).max(axis=1),
+                             p.scorer.step.threshold)  # fmt: skip
+            worst.append(float((np.abs(np.diff(out.q, axis=0)).max(axis=1) - cap).max()))
+            return out
+
+        return run
+
+    monkeypatch.setattr(tracker, "polish", checked(refine.polish))
+    monkeypatch.setattr(tracker, "local", checked(refine.local))
+    arm = arms["human-left"]
+    path = _path(arm, 7, 200)
+    low = track(arm, path.poses, q0=path.q[0], objective="potential")
+    assert low.success.all() and low.reconfigurations.size == 0
+    assert low.max_step <= low.threshold
+    rng = np.random.default_rng(104)
+    a, b = (random_joint_path(arm, 30, rng, spread=0.05) for _ in range(2))
+    jump = track(arm, np.concatenate([a.poses, b.poses]))
+    assert jump.reconfigurations.tolist() == [30]
+    assert len(worst) >= 6 and max(worst) <= 0.0, worst
+
+
 def test_a_jump_of_the_hand_is_a_reconfiguration_never_a_silent_flip(arms: dict) -> None:
     arm = arms["human-left"]
     rng = np.random.default_rng(104)

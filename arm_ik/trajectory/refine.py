@@ -19,17 +19,21 @@ round-off:
   piece's end whose gradient points out of the piece is held before the solve (projected
   Newton); a frame whose move jumps (a joint wrapping at ±π) goes most of the way to the wrap
   as its slopes estimate it, then half as far, then is held, and stays short of that wrap in
-  later steps. A step is kept only if it lowers the cost and makes no continuous step exceed
-  the threshold; after each step every frame may switch to the valid branch at its swivel
-  that joins its neighbours best (how labels swap at a singular crossing).
+  later steps. A step is kept only if it lowers the cost and keeps every step within its cap
+  (:func:`_caps`: the threshold, or a jump's own size — a jump is out of the cost, and one the
+  refinement made or let grow would grow unchecked); after each step every frame may switch
+  to the valid branch at its swivel that joins its neighbours best (how labels swap at a
+  singular crossing), under the same caps.
 * :func:`local` — where a step is still much larger than the path's typical step (at a
   spherical joint's singularity the joints are very sensitive to the swivel), a pattern search
   on those frames alone, frames of one parity at a time (each frame's cost then depends on fixed
-  neighbours), over every valid branch, with radius halving from 0.2 rad to 1e-9 rad.
+  neighbours), over every valid branch, with radius halving from 0.2 rad to 1e-9 rad; a
+  candidate must keep both its steps within their caps.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -158,6 +162,29 @@ def _steps(q: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.asarray(np.abs(np.diff(q, axis=0)).max(axis=1))
 
 
+def _caps(p: Problem, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
+    """How large each step of ``q`` may become in a refinement.
+
+    The threshold, or the step's own size where it is already larger (a jump). Returns the caps
+    of the steps ``t → t + 1`` and of the step from ``p.q_prev`` (``inf`` without one).
+
+    A refinement leaves jumps out of its cost (the search already made them as small as it
+    could), so a jump it made, or let grow, would grow unchecked: with the potential objective,
+    human-left seed 7 from its ``q0`` took a 1.199 rad step out of a 0.264 rad one that the
+    pattern search had made from a continuous route.
+    """
+    threshold = p.scorer.step.threshold
+    first = math.inf if p.q_prev is None else max(np.abs(q[0] - p.q_prev).max(), threshold)
+    return np.maximum(_steps(q), threshold), float(first)
+
+
+def _within(p: Problem, q: NDArray[np.float64], caps: tuple[NDArray[np.float64], float]) -> bool:
+    """Every step of ``q`` within its cap (:func:`_caps`)."""
+    if p.q_prev is not None and np.abs(q[0] - p.q_prev).max() > caps[1]:
+        return False
+    return bool((_steps(q) <= caps[0]).all())
+
+
 def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> Route:
     """Newton on the swivels of ``route`` (see the module docstring)."""
     n = route.swivel.size
@@ -165,6 +192,7 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
     phi, b, q = route.swivel.copy(), route.branch.copy(), route.q.copy()
     threshold = p.scorer.step.threshold
     mask = _steps(q) <= threshold  # reconfiguration steps stay out of the cost
+    caps = _caps(p, q)
     wts = p.joint_weights
     lo, hi = _boxes(p, b, phi)
     res = p.residual(b, phi, q)
@@ -236,7 +264,7 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
             phi_n, q_n = np.where(ok, phi_n, phi), np.where(ok[:, None], q_n, q)
             res_n = p.residual(b, phi_n, q_n)
             cost_n = p.total(q_n, res_n, mask)
-            if cost_n < cost and (_steps(q_n)[mask] <= threshold).all():
+            if cost_n < cost and _within(p, q_n, caps):
                 improved = True
                 break
             if np.abs(phi_n - phi).max() <= CONVERGED:  # no move left that lowers the cost
@@ -247,7 +275,7 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
         gain = (cost - cost_n) / max(cost, 1e-300)
         step_size = float(np.abs(phi_n - phi).max())
         phi, q, cost, mu = phi_n, q_n, cost_n, max(mu / 10.0, 1e-9)
-        b, q, cost = _relabel(p, phi, b, q, q_all, valid, mask, cost)
+        b, q, cost = _relabel(p, phi, b, q, q_all, valid, mask, caps, cost)
         lo, hi = _boxes(p, b, phi)
         if gain < GAIN or step_size <= CONVERGED:
             break
@@ -374,9 +402,13 @@ def _bounded_step(
 
 def _relabel(
     p: Problem, phi: NDArray[np.float64], b: NDArray[np.int64], q: NDArray[np.float64],
-    q_all: NDArray[np.float64], valid: NDArray[np.bool_], mask: NDArray[np.bool_], cost: float,
+    q_all: NDArray[np.float64], valid: NDArray[np.bool_], mask: NDArray[np.bool_],
+    caps: tuple[NDArray[np.float64], float], cost: float,
 ) -> tuple[NDArray[np.int64], NDArray[np.float64], float]:  # fmt: skip
-    """Switch each frame to the valid branch at its swivel joining its neighbours best."""
+    """Switch each frame to the valid branch at its swivel joining its neighbours best.
+
+    Only if that lowers the cost and keeps every step within its cap (:func:`_caps`).
+    """
     n = b.size
     prev = np.concatenate([q[:1] if p.q_prev is None else p.q_prev[None], q[:-1]])
     nxt = np.concatenate([q[1:], q[-1:]])
@@ -394,7 +426,7 @@ def _relabel(
     rows = np.arange(n)
     q_n = q_all[rows, nb]
     cost_n = p.total(q_n, p.residual(nb, phi, q_n), mask)
-    if cost_n < cost:
+    if cost_n < cost and _within(p, q_n, caps):
         return nb, q_n, cost_n
     return b, q, cost
 
@@ -414,6 +446,8 @@ def local(p: Problem, route: Route) -> Route:
     frames = np.unique(np.clip(near, 1 if p.pinned else 0, n - 1))
     mask = np.concatenate([steps <= threshold, [False]])  # step t → t + 1 counts
     mask_prev = np.concatenate([[p.q_prev is not None], steps <= threshold])
+    caps, cap_first = _caps(p, q)
+    cap_prev, cap_next = np.concatenate([[cap_first], caps]), np.concatenate([caps, [np.inf]])
     offsets = np.array([-1.0, -0.5, 0.5, 1.0])
     wts = p.joint_weights
     radius = LOCAL_RADIUS[0]
@@ -440,6 +474,11 @@ def local(p: Problem, route: Route) -> Route:
 
             c = cost_of(sol_q)  # (F, 4, 8)
             c[~sol_valid] = np.inf
+            with np.errstate(invalid="ignore"):  # NaN candidates (no branch) are invalid anyway
+                to_prev = np.abs(sol_q - prev[:, None, None]).max(-1)
+                to_next = np.abs(sol_q - nxt[:, None, None]).max(-1)
+            beyond = (to_prev > cap_prev[f][:, None, None]) | (to_next > cap_next[f][:, None, None])
+            c[beyond] = np.inf  # every step within its cap (_caps)
             if p.scorer.ctx.name != "smooth":  # on valid candidates only (the others are NaN)
                 fr = np.broadcast_to(f[:, None, None], c.shape)[sol_valid]
                 br = np.broadcast_to(np.arange(8), c.shape)[sol_valid]
