@@ -284,6 +284,23 @@ def test_max_joint_step_is_respected(arms: dict) -> None:
     assert res.joint_step.max() <= cap and res.reconfigurations.size == 0
 
 
+def test_a_threshold_below_the_paths_own_steps_never_buys_a_larger_jump(arms: dict) -> None:
+    # Human-left seed 7 (200 frames; the generating path's steps reach 0.018 rad, the route's
+    # 0.016 rad) at max_joint_step=0.01: no route keeps every step within 0.01 rad. A cost per
+    # jump, whatever its size, gathered the motion into fewer, larger jumps to save their count:
+    # a 0.506 rad step. Now the penalty grows with the excess, and where the route still exceeds
+    # the threshold, the route of least motion is kept if its largest step is smaller.
+    arm = arms["human-left"]
+    path = _path(arm, 7, 200)
+    free = track(arm, path.poses, q0=path.q[0])
+    tight = track(arm, path.poses, q0=path.q[0], max_joint_step=0.01)
+    assert tight.success.all() and tight.threshold == 0.01
+    assert tight.max_step <= free.max_step + 1e-12, (tight.max_step, free.max_step)
+    over = np.flatnonzero(tight.joint_step > 0.01) + 1  # every such frame says so
+    assert over.size > 0
+    np.testing.assert_array_equal(tight.reconfigurations, over)
+
+
 def test_a_refinement_never_makes_a_jump_or_lets_one_grow(
     arms: dict, monkeypatch: pytest.MonkeyPatch
 ) -> None:

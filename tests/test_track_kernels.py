@@ -66,9 +66,14 @@ def test_step_cost_kernel_is_the_numpy_step_cost() -> None:
             for d in diff
         ])  # fmt: skip
         np.testing.assert_allclose(got, want, rtol=1e-14, atol=0.0)
-        above = np.abs(diff).max(axis=1) > threshold
+        linf = np.abs(diff).max(axis=1)
+        above = linf > threshold
         assert above.any() and (~above).any()  # both sides of the penalty were checked
-        assert (got[above] >= search.RECONFIGURE_PENALTY).all()
+        # The penalty: RECONFIGURE_PENALTY per threshold of excess, on top of the plain cost.
+        plain = StepCost(weights, math.inf)(diff)
+        np.testing.assert_allclose(
+            got - plain, search.RECONFIGURE_PENALTY * np.maximum(linf - threshold, 0.0) / threshold,
+            rtol=1e-12, atol=1e-12)  # fmt: skip
 
 
 def _numpy_prune(

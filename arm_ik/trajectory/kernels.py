@@ -146,7 +146,10 @@ def step_cost(
     a: np.ndarray, b: np.ndarray, w: np.ndarray, weighted: bool, threshold: float,
     steep: float, penalty: float,
 ) -> float:  # fmt: skip
-    """The search's cost [rad²] of the step ``a − b`` (7,) (``search.StepCost``)."""
+    """The search's cost [rad²] of the step ``a − b`` (7,) (``search.StepCost``).
+
+    ``penalty`` is added per ``threshold`` of L∞ step beyond the threshold.
+    """
     linf = 0.0
     total = 0.0
     for j in range(7):
@@ -156,7 +159,7 @@ def step_cost(
         total += w[j] * (d * d)
     base = total if weighted else linf * linf
     base = base + math.pow(linf / steep, 4.0) * (steep * steep)
-    return base + penalty if linf > threshold else base
+    return base + penalty * ((linf - threshold) / threshold) if linf > threshold else base
 
 
 @_jit

@@ -27,10 +27,11 @@ swivels), at most ``max_states`` of them. The successors of frame ``t + 1`` are
   the others), so they add candidates near a crossing and never crowd out the rest.
 
 Every successor is scored by its step from its predecessor (the squared step norm plus
-``s⁴/STEEP_STEP²`` of its L∞ norm ``s``, plus :data:`RECONFIGURE_PENALTY` when ``s`` exceeds the
-continuity threshold) and the objective's weighted squared residual; each successor is valid
-within all joint limits. :func:`sweep` runs the DP, :func:`backtrack` reads a route out of it and
-:func:`meet` joins a forward sweep to a backward one at their best meeting frame.
+``s⁴/STEEP_STEP²`` of its L∞ norm ``s``, plus :data:`RECONFIGURE_PENALTY` per threshold of
+``s`` beyond the continuity threshold) and the objective's weighted squared residual; each
+successor is valid within all joint limits. :func:`sweep` runs the DP, :func:`backtrack` reads
+a route out of it and :func:`meet` joins a forward sweep to a backward one at their best
+meeting frame.
 
 Each frame's successors and their pruning are compiled (:mod:`arm_ik.trajectory.kernels`); the
 objective's residuals are added between the two in numpy. The continuations evaluate only the
@@ -86,8 +87,11 @@ STEEP_STEP = 0.1
 (the continuity goal is on the largest step), while a path of small steps still costs its
 squared motion."""
 RECONFIGURE_PENALTY = 100.0
-"""Cost [rad²] added to a step whose L∞ norm exceeds the continuity threshold, so the search
-minimises the number of reconfigurations before the joint motion."""
+"""Cost [rad²] per threshold of a step's L∞ norm beyond the continuity threshold: a jump costs
+more than any continuous route, and a larger jump more than a smaller one. (A cost per jump
+instead, whatever its size, made a threshold below the path's own steps gather the motion into
+a few large jumps to save the count: human-left seed 7, whose steps are 0.016 rad, at
+``max_joint_step=0.01`` took a 0.51 rad step.)"""
 N_BINS = math.ceil(TWO_PI / BIN_WIDTH)
 """Swivel bins around the circle."""
 N_SHEETS = math.ceil(2.0 * TWO_PI / SHEET_WIDTH)
@@ -111,7 +115,8 @@ class StepCost:
         linf = np.abs(diff).max(axis=-1)
         base = linf**2 if self.weights is None else (self.weights * diff**2).sum(axis=-1)
         base = base + (linf / STEEP_STEP) ** 4 * STEEP_STEP**2
-        return np.asarray(base + RECONFIGURE_PENALTY * (linf > self.threshold))
+        excess = np.maximum(linf - self.threshold, 0.0) / self.threshold
+        return np.asarray(base + RECONFIGURE_PENALTY * excess)
 
 
 @dataclass(frozen=True)

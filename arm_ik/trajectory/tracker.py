@@ -11,10 +11,11 @@ and 8 closed-form branches. :func:`track` chooses one in three stages, all on th
    frame by frame, with each state an exact in-limit configuration and each frame's successors
    both the continuation of the previous states (a band of swivels) and the samples; cost =
    squared joint step (L∞, or weighted L2) plus a quartic term in the L∞ step + the objective's
-   weighted squared residual (:mod:`~arm_ik.trajectory.objectives`), plus a penalty for every
-   step beyond the continuity threshold, so reconfigurations are avoided whenever the search
-   finds a continuous path; where the route still jumps, a backward sweep from the far side of
-   the jump may replace the route before it.
+   weighted squared residual (:mod:`~arm_ik.trajectory.objectives`), plus a penalty in
+   proportion to how far a step exceeds the continuity threshold, so reconfigurations are
+   avoided whenever the search finds a continuous path, and made as small as it can
+   otherwise; where the route still jumps, a backward sweep from the far side of the jump may
+   replace the route before it.
 3. **Refinement** (:mod:`~arm_ik.trajectory.refine`): Gauss–Newton on all swivels inside their
    feasible pieces, and a local search where a step stays large; each frame is finally the
    closed form at its chosen swivel and branch, exact to round-off.
@@ -29,6 +30,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -132,7 +134,9 @@ def track(
             frame 0 is costed and checked like any other.
         max_joint_step: largest L∞ joint step [rad] between frames; a frame that can only be
             reached by a larger one is a ``"reconfigure"`` frame. Default
-            :data:`RECONFIGURE_STEP`, as a threshold only.
+            :data:`RECONFIGURE_STEP`, as a threshold only. Where the path needs larger steps
+            than a smaller one, the route exceeding it least in its largest step is returned
+            (that of the search at this threshold, or of the one at the default).
         objective: ``"smooth"`` (least joint motion), ``"centre"`` (mid feasible interval),
             ``"potential"`` (lowest elbow) or ``"manipulability"`` (Kim et al. 2012); see
             :mod:`arm_ik.trajectory.objectives`.
@@ -220,6 +224,15 @@ def track(
                           pinned and a == 0)  # fmt: skip
         route = _best_route(arm, problem, samples[a:z], q_samples[a:z], valid[a:z], max_states,
                             windows.shape[1])  # fmt: skip
+        if threshold < RECONFIGURE_STEP and _largest_step(problem, route) > threshold:
+            # The path needs steps beyond max_joint_step: the route of least motion (searched
+            # at the default threshold) may exceed it less than the one that avoided it.
+            loose = replace(problem, scorer=Scorer(arm, ctx, float(weight),
+                                                   StepCost(wts, RECONFIGURE_STEP)))  # fmt: skip
+            other = _best_route(arm, loose, samples[a:z], q_samples[a:z], valid[a:z],
+                                max_states, windows.shape[1])  # fmt: skip
+            if _largest_step(problem, other) < _largest_step(problem, route):
+                route = other
         q[a:z], swivel[a:z], branch[a:z] = route.q, route.swivel, route.branch
         q_prev = route.q[-1]
     status = np.full(n, "ok", dtype=object)
@@ -307,6 +320,12 @@ def _best_route(
         if _route_cost(p, joined, None) + 1e-12 < _route_cost(p, route, None):
             route = joined
     return route
+
+
+def _largest_step(p: Problem, route: Route) -> float:
+    """The largest L∞ step [rad] of ``route``, from ``p.q_prev`` (if any) on."""
+    q = route.q if p.q_prev is None else np.vstack([p.q_prev, route.q])
+    return float(np.abs(np.diff(q, axis=0)).max(initial=0.0))
 
 
 def _steep(route: Route) -> NDArray[np.intp]:
