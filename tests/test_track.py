@@ -625,6 +625,17 @@ def test_csv_round_trip_and_missing_columns(tmp_path: Path) -> None:
     bad.write_text("x,y,qw\n0,0,1\n0,0,1\n")
     with pytest.raises(ArmIKError, match=r"bad\.csv: missing columns z, qx, qy, qz"):
         read_csv(bad)
+    # A row with a value more than the header (its extra value was dropped, silently) or fewer,
+    # and a value that is not finite: each named by its row.
+    head = "x,y,z,qx,qy,qz,qw\n0,0,0,0,0,0,1\n"
+    for body, message in (
+        ("0,0,0,0,0,0,1,5\n", "row 2 has 8 values, the header 7"),
+        ("0,0,0,0,0,1\n", "row 2 has 6 values, the header 7"),
+        ("0,nan,0,0,0,0,1\n", "row 2: values of columns x, .* must be finite"),
+    ):
+        bad.write_text(head + body)
+        with pytest.raises(ArmIKError, match=message):
+            read_csv(bad)
 
 
 def test_cli_writes_table_plots_and_animation(tmp_path: Path, capsys) -> None:

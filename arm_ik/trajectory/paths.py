@@ -239,14 +239,28 @@ def read_csv(path: str | Path, rotation: ArrayLike | None = None) -> HandPath:
 
     Raises:
         ArmIKError: the file cannot be read, or lacks columns (the message names the file and
-            the missing columns), or a value is not a number.
+            the missing columns), a row has more or fewer values than the header, or a value
+            is not a finite number (the message names the row).
     """
     p = Path(path)
     try:
         with p.open(newline="") as fh:
             reader = csv.DictReader(fh)
             header = [h.strip() for h in (reader.fieldnames or [])]
-            rows = [{k.strip(): v for k, v in row.items() if k is not None} for row in reader]
+            rows = []
+            for i, row in enumerate(reader, start=1):
+                values: dict[str, str] = {}
+                count = 0  # csv puts extra values in a list under the key None, None for missing
+                for key, value in row.items():
+                    if key is None:
+                        count += len(value)
+                    elif value is not None:
+                        values[key.strip()] = value
+                        count += 1
+                if count != len(header):
+                    raise ArmIKError(f"{p}: row {i} has {count} values, the header "
+                                     f"{len(header)}")  # fmt: skip
+                rows.append(values)
     except OSError as err:
         raise ArmIKError(f"{p}: cannot read: {err.strerror}") from None
     need = list(CSV_POSITION) + ([] if rotation is not None else list(CSV_QUATERNION))
@@ -260,6 +274,10 @@ def read_csv(path: str | Path, rotation: ArrayLike | None = None) -> HandPath:
         table = np.array([[float(r[c]) for c in need] for r in rows])
     except (TypeError, ValueError):
         raise ArmIKError(f"{p}: values of columns {', '.join(need)} must be numbers") from None
+    finite = np.isfinite(table).all(axis=1)
+    if not finite.all():
+        raise ArmIKError(f"{p}: row {int(np.argmin(finite)) + 1}: values of columns "
+                         f"{', '.join(need)} must be finite")  # fmt: skip
     if rotation is not None:
         rots = orientations(len(rows), rotation)
     else:
