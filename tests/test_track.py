@@ -668,6 +668,28 @@ def test_cli_bad_csv_is_one_line_exit_2(tmp_path: Path, capsys) -> None:
     assert "hand.csv" in err[0] and "missing columns qx, qy, qz, qw" in err[0]
 
 
+def test_cli_bad_fps_is_one_line_exit_2_before_tracking(tmp_path: Path, capsys) -> None:
+    # --fps 0 and -3 raised ZeroDivisionError and OverflowError from the GIF writer (exit 1),
+    # after the table and plots were written.
+    for fps in ("0", "-3"):
+        out = tmp_path / f"o{fps}"
+        code = main(["track", "--frames", "8", "--fps", fps, "--out", str(out)])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1 and f"--fps must be >= 1, got {fps}" in err[0], err
+        assert not out.exists()
+    from arm_ik.plots import animate_track
+
+    arm = arm_ik.load_arm("human-left")
+    circle4 = demo_path(arm, "circle", 4)
+    res = track(arm, circle4.poses)
+    for bad in (0, -1.0, math.nan, True):
+        with pytest.raises(InvalidInputError, match="fps"):
+            animate_track(arm, res, circle4.positions, tmp_path / "a.gif", fps=bad)
+    with pytest.raises(InvalidInputError, match="frames"):
+        animate_track(arm, res, circle4.positions, tmp_path / "a.gif", frames=0)
+    assert not (tmp_path / "a.gif").exists()
+
+
 def test_swivel_of_agrees_with_the_reported_swivel(arms: dict) -> None:
     arm = arms["human-left"]
     path = _path(arm, 108, 30)

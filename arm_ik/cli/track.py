@@ -44,6 +44,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _path(arm_spec: str, args: argparse.Namespace) -> tuple[HandPath, object]:
+    if not args.no_animation and args.fps < 1:  # checked before the tracking, not after it
+        raise ArmIKError(f"--fps must be >= 1, got {args.fps}")
     arm = load_arm(arm_spec)
     if args.path in KINDS:
         if args.frames < 2:

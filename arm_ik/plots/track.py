@@ -6,6 +6,7 @@ of the arm following the path (a GIF through matplotlib's Pillow writer).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -15,6 +16,7 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from arm_ik.analytic import N_BRANCHES
+from arm_ik.exceptions import InvalidInputError
 from arm_ik.model import Arm
 from arm_ik.solve import STATUS_OK
 from arm_ik.trajectory import STATUS_RECONFIGURE, TrackResult
@@ -155,7 +157,14 @@ def animate_track(
 
     Returns:
         The path of the GIF.
+
+    Raises:
+        InvalidInputError: ``fps`` not a positive number, or ``frames`` not an integer >= 1.
     """
+    if isinstance(fps, bool) or not isinstance(fps, int | float) or not 0 < fps < math.inf:
+        raise InvalidInputError("fps", "a positive frame rate [1/s]", repr(fps))
+    if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
+        raise InvalidInputError("frames", "an integer >= 1", repr(frames))
     from matplotlib.animation import PillowWriter
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
