@@ -418,6 +418,13 @@ def test_cli_end_to_end_resume_and_bad_input(
     assert "8 of 8 chunks resumed" in capsys.readouterr().out
     assert main([*args, "--sphere-at", "5", "0", "0"]) == 2
     _one_line_error(capsys, "--sphere-at", "within the grid")
+    # Checked on the plan's grid before the map is computed (a NaN was a ValueError traceback
+    # once the map was built): a new OUT stays without a map.
+    fresh = [*args[:-5], "--out", str(tmp_path / "fresh"), "--no-progress", "--workers", "1"]
+    for point, word in ((("5", "0", "0"), "within the grid"), (("0", "0", "nan"), "finite")):
+        assert main([*fresh, "--sphere-at", *point]) == 2
+        _one_line_error(capsys, "--sphere-at", word)
+        assert not (tmp_path / "fresh" / "capmap.zarr").exists()
     bad = {
         "--resolution 0": ("resolution", "> 0"),
         "--orientations 0": ("orientations", ">= 1"),

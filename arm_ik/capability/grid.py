@@ -22,12 +22,14 @@ unreachable without solving.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from arm_ik.analytic.geometry import SRSGeometry
+from arm_ik.exceptions import InvalidInputError
 
 REACH_MARGIN = 1e-6
 """Slack [m] on every reach test that skips work, far above the exact solver's own 1e-12 m, so
@@ -102,3 +104,28 @@ class VoxelGrid:
         near = np.sqrt((np.maximum(rel - h, 0.0) ** 2).sum(axis=-1))
         far = np.sqrt(((rel + h) ** 2).sum(axis=-1))
         return np.asarray((near <= self.r_max + REACH_MARGIN) & (far >= self.r_min - REACH_MARGIN))
+
+
+def voxel_index(
+    axes: Sequence[NDArray[np.float64]], resolution: float, point: Sequence[float]
+) -> tuple[int, int, int]:
+    """Indices of the voxel holding ``point`` [m] on a grid of voxel centres ``axes`` (x, y, z).
+
+    Used on a stored map (:func:`arm_ik.plots.voxel_at`) and, before a map is built, on its
+    plan's grid, so that ``arm-ik capmap --sphere-at`` fails before the computation, not after.
+
+    Raises:
+        InvalidInputError: the point is not 3 finite numbers, or is outside the grid.
+    """
+    values = np.asarray(point, dtype=np.float64)
+    if values.shape != (3,) or not np.isfinite(values).all():
+        raise InvalidInputError("--sphere-at", "a finite root-frame point X Y Z [m]",
+                                repr(list(point)))  # fmt: skip
+    idx = []
+    for d, v, axis in zip("xyz", values, axes, strict=True):
+        i = int(np.rint((float(v) - axis[0]) / resolution))
+        if not 0 <= i < axis.size:
+            raise InvalidInputError("--sphere-at", f"a point within the grid, {d} in "
+                                    f"[{axis[0]:.3f}, {axis[-1]:.3f}] m", f"{d} = {v}")  # fmt: skip
+        idx.append(i)
+    return (idx[0], idx[1], idx[2])

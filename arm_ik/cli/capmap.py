@@ -97,6 +97,12 @@ def run(args: argparse.Namespace) -> int:
     cluster = cluster_from_args(args)
     if args.population is not None:
         return _run_population(args, spec, arm, out, cluster)
+    if args.sphere_at is not None:  # checked on the plan's grid before the map is computed
+        from arm_ik.capability.compute import plan_map
+        from arm_ik.capability.grid import voxel_index
+
+        grid = plan_map(arm, spec).grid
+        voxel_index([grid.axis(k) for k in range(3)], grid.resolution, args.sphere_at)
     try:
         with sigterm_interrupts():
             summary = build_map(arm, spec, out, cluster=cluster, overwrite=args.overwrite,

@@ -165,21 +165,15 @@ def voxel_at(path: str | Path, point: Sequence[float]) -> tuple[int, int, int]:
     """Indices of the voxel of the map at ``path`` holding a root-frame ``point`` [m].
 
     Raises:
-        InvalidInputError: the point is outside the grid.
+        InvalidInputError: the point is not finite or is outside the grid
+            (:func:`arm_ik.capability.grid.voxel_index`).
     """
     from arm_ik.capability import load
-    from arm_ik.exceptions import InvalidInputError
+    from arm_ik.capability.grid import voxel_index
 
     ds = load(path)
-    idx = []
-    for d, v in zip("xyz", point, strict=True):
-        axis = np.asarray(ds[d].values)
-        i = int(np.rint((float(v) - axis[0]) / float(ds.attrs["resolution_m"])))
-        if not 0 <= i < axis.size:
-            raise InvalidInputError("--sphere-at", f"a point within the grid, {d} in "
-                                    f"[{axis[0]:.3f}, {axis[-1]:.3f}] m", f"{d} = {v}")  # fmt: skip
-        idx.append(i)
-    return (idx[0], idx[1], idx[2])
+    axes = [np.asarray(ds[d].values) for d in "xyz"]
+    return voxel_index(axes, float(ds.attrs["resolution_m"]), point)
 
 
 def best_voxel(ds: xr.Dataset) -> tuple[int, int, int]:
