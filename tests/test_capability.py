@@ -432,6 +432,8 @@ def test_cli_end_to_end_resume_and_bad_input(
         "--orientations 8 --directions 4 --rolls 2": ("either",),
         "--resolution 0.0002": ("too large", "TiB"),
         "--resolution 0.2": ("other settings", "--overwrite"),
+        # (checked before the population file is read)
+        f"--population {tmp_path / 'any.csv'} --sphere-at 0 0 0": ("--sphere-at", "--population"),
     }
     base = ["capmap", "--model", "paper", "--out", str(out), "--no-plots", "--no-progress",
             "--workers", "1"]  # fmt: skip

@@ -96,6 +96,9 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     cluster = cluster_from_args(args)
     if args.population is not None:
+        if args.sphere_at is not None:  # it would be ignored: the population has no such plot
+            raise InvalidInputError("--sphere-at", "no --sphere-at with --population (it picks "
+                                    "one map's orientation sphere)", "both")  # fmt: skip
         return _run_population(args, spec, arm, out, cluster)
     if args.sphere_at is not None:  # checked on the plan's grid before the map is computed
         from arm_ik.capability.compute import plan_map
