@@ -659,6 +659,34 @@ def test_cli_writes_table_plots_and_animation(tmp_path: Path, capsys) -> None:
         assert gif.n_frames == 16 and gif.size[0] >= 400
 
 
+def test_the_plots_mark_many_reconfigurations_as_a_band_and_one_unreachable_frame(
+    arms: dict,
+) -> None:
+    # A threshold below the path's own steps marks most frames: as lines (one per frame) the
+    # swivel plot was a wall of dashes; above MARKED_LINES they are one band, with their count.
+    # A single unreachable frame (filled between frame centres) was a band of zero width.
+    from arm_ik.plots import plot_track_swivel
+    from arm_ik.plots.track import MARKED_LINES
+
+    arm = arms["human-left"]
+    path = demo_path(arm, "circle", 30)
+    tight = track(arm, path.poses, max_joint_step=0.001)
+    assert tight.reconfigurations.size > MARKED_LINES
+    ax = plot_track_swivel(tight).axes[0]
+    labels = ax.get_legend_handles_labels()[1]
+    assert f"reconfigure ({tight.reconfigurations.size} frames)" in labels
+    assert "reconfigure" not in [line.get_label() for line in ax.lines]
+    poses = path.poses.copy()
+    poses[12, :3, 3] *= 5.0  # out of reach
+    gap = track(arm, poses)
+    assert gap.status[12] == "too_far" and (np.delete(gap.status, 12) != "too_far").all()
+    ax = plot_track_swivel(gap).axes[0]
+    band = [p for p in ax.patches if p.get_label() == "unreachable"]
+    assert len(band) == 1
+    xs = band[0].get_path().transformed(band[0].get_patch_transform()).vertices[:, 0]
+    assert xs.min() == pytest.approx(11.5) and xs.max() == pytest.approx(12.5)
+
+
 def test_cli_bad_csv_is_one_line_exit_2(tmp_path: Path, capsys) -> None:
     bad = tmp_path / "hand.csv"
     bad.write_text("x,y,z\n0.1,0.2,0.3\n0.1,0.2,0.4\n")

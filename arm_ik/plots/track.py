@@ -25,17 +25,30 @@ ANIMATION_FRAMES = 60
 """Frames of the animation at most (the path's frames are subsampled evenly)."""
 
 
+MARKED_LINES = 10
+"""Reconfigurations drawn as lines at most; more (a threshold below the path's own steps marks
+most frames) are drawn as a band, which stays readable."""
+
+
+def _spans(ax: Any, mask: NDArray[np.bool_], label: str | None, **style: Any) -> None:
+    """Shade every run of frames where ``mask`` holds, each frame ±0.5 around its centre."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
+    for k, (a, z) in enumerate(zip(edges[::2], edges[1::2], strict=True)):
+        ax.axvspan(a - 0.5, z - 0.5, lw=0, label=label if k == 0 else None, **style)
+
+
 def _mark_events(ax: Any, result: TrackResult, *, label: bool) -> None:
-    """Reconfigurations (orange lines) and unreachable frames (red band) on a time axis."""
-    frames = np.arange(len(result))
-    for k, t in enumerate(result.reconfigurations):
+    """Reconfigurations (orange lines, or a band) and unreachable frames (red band)."""
+    jumps = result.reconfigurations
+    if jumps.size > MARKED_LINES:
+        _spans(ax, result.status == STATUS_RECONFIGURE,
+               f"reconfigure ({jumps.size} frames)" if label else None, color="C1",
+               alpha=0.2)  # fmt: skip
+    for k, t in enumerate(jumps if jumps.size <= MARKED_LINES else []):
         ax.axvline(t, color="C1", lw=1.2, ls="--",
                    label="reconfigure" if label and k == 0 else None)  # fmt: skip
     bad = (result.status != STATUS_OK) & (result.status != STATUS_RECONFIGURE)
-    if bad.any():
-        ax.fill_between(frames, 0, 1, where=bad, color="C3", alpha=0.15, lw=0,
-                        transform=ax.get_xaxis_transform(),
-                        label="unreachable" if label else None)  # fmt: skip
+    _spans(ax, bad, "unreachable" if label else None, color="C3", alpha=0.15)
 
 
 def plot_track_joints(arm: Arm, result: TrackResult, *, title: str | None = None) -> Figure:
