@@ -107,25 +107,27 @@ class VoxelGrid:
 
 
 def voxel_index(
-    axes: Sequence[NDArray[np.float64]], resolution: float, point: Sequence[float]
-) -> tuple[int, int, int]:
+    axes: Sequence[NDArray[np.float64]], resolution: float, point: Sequence[float],
+    name: str = "point",
+) -> tuple[int, int, int]:  # fmt: skip
     """Indices of the voxel holding ``point`` [m] on a grid of voxel centres ``axes`` (x, y, z).
 
     Used on a stored map (:func:`arm_ik.plots.voxel_at`) and, before a map is built, on its
     plan's grid, so that ``arm-ik capmap --sphere-at`` fails before the computation, not after.
 
     Raises:
-        InvalidInputError: the point is not 3 finite numbers, or is outside the grid.
+        InvalidInputError: the point is not 3 finite numbers, or is outside the grid (the
+            message names the argument ``name``).
     """
     values = np.asarray(point, dtype=np.float64)
     if values.shape != (3,) or not np.isfinite(values).all():
-        raise InvalidInputError("--sphere-at", "a finite root-frame point X Y Z [m]",
+        raise InvalidInputError(name, "a finite root-frame point X Y Z [m]",
                                 repr(list(point)))  # fmt: skip
     idx = []
     for d, v, axis in zip("xyz", values, axes, strict=True):
         i = int(np.rint((float(v) - axis[0]) / resolution))
         if not 0 <= i < axis.size:
-            raise InvalidInputError("--sphere-at", f"a point within the grid, {d} in "
+            raise InvalidInputError(name, f"a point within the grid, {d} in "
                                     f"[{axis[0]:.3f}, {axis[-1]:.3f}] m", f"{d} = {v}")  # fmt: skip
         idx.append(i)
     return (idx[0], idx[1], idx[2])

@@ -105,7 +105,8 @@ def run(args: argparse.Namespace) -> int:
         from arm_ik.capability.grid import voxel_index
 
         grid = plan_map(arm, spec).grid
-        voxel_index([grid.axis(k) for k in range(3)], grid.resolution, args.sphere_at)
+        voxel_index([grid.axis(k) for k in range(3)], grid.resolution, args.sphere_at,
+                    "--sphere-at")  # fmt: skip
     try:
         with sigterm_interrupts():
             summary = build_map(arm, spec, out, cluster=cluster, overwrite=args.overwrite,
@@ -118,7 +119,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_plots:
         from arm_ik import plots  # matplotlib is slow to import: only when drawing
 
-        voxel = None if args.sphere_at is None else plots.voxel_at(out, args.sphere_at)
+        voxel = (None if args.sphere_at is None
+                 else plots.voxel_at(out, args.sphere_at, "--sphere-at"))  # fmt: skip
         try:
             paths = plots.plot_capability(out, voxel=voxel)
         except OSError as err:

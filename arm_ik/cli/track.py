@@ -44,8 +44,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _path(arm_spec: str, args: argparse.Namespace) -> tuple[HandPath, object]:
-    if not args.no_animation and args.fps < 1:  # checked before the tracking, not after it
-        raise ArmIKError(f"--fps must be >= 1, got {args.fps}")
     arm = load_arm(arm_spec)
     if args.path in KINDS:
         if args.frames < 2:
@@ -82,6 +80,8 @@ def write_table(result: TrackResult, path: HandPath, out: Path) -> list[Path]:
 
 def run(args: argparse.Namespace) -> int:
     """Track the path, write the table, the figures and the animation; print a summary."""
+    if not args.no_animation and args.fps < 1:  # checked before the tracking, not after it
+        raise ArmIKError(f"--fps must be >= 1, got {args.fps}")
     path, arm_obj = _path(args.model, args)
     from arm_ik.model import Arm
 

@@ -161,19 +161,19 @@ def plot_reachability_histogram(ds: xr.Dataset) -> Figure:
     return fig
 
 
-def voxel_at(path: str | Path, point: Sequence[float]) -> tuple[int, int, int]:
+def voxel_at(path: str | Path, point: Sequence[float], name: str = "point") -> tuple[int, int, int]:
     """Indices of the voxel of the map at ``path`` holding a root-frame ``point`` [m].
 
     Raises:
-        InvalidInputError: the point is not finite or is outside the grid
-            (:func:`arm_ik.capability.grid.voxel_index`).
+        InvalidInputError: the point is not finite or is outside the grid (the message names
+            ``name``; :func:`arm_ik.capability.grid.voxel_index`).
     """
     from arm_ik.capability import load
     from arm_ik.capability.grid import voxel_index
 
     ds = load(path)
     axes = [np.asarray(ds[d].values) for d in "xyz"]
-    return voxel_index(axes, float(ds.attrs["resolution_m"]), point)
+    return voxel_index(axes, float(ds.attrs["resolution_m"]), point, name)
 
 
 def best_voxel(ds: xr.Dataset) -> tuple[int, int, int]:
