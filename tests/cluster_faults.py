@@ -23,17 +23,24 @@ def killing_the_busiest_worker(
 ) -> Iterator[list[tuple[str, int, int]]]:
     """Run the ``with`` body while a thread SIGKILLs the worker holding most tasks.
 
-    The thread waits until ``ready()`` (e.g. some results are in the store), then kills that
-    worker's process. Yields the list it appends ``(address, pid, tasks it held)`` to.
+    The thread waits until ``ready()`` (e.g. some results are in the store) and a worker holds
+    a task, then kills that worker's process. Yields the list it appends ``(address, pid, tasks
+    it held)`` to. (The executor submits a window of tasks and refills it as results come back
+    in batches: right after a batch every worker can be idle for a moment. Killing on the first
+    ``ready()`` alone once caught such a moment, and the victim held no task.)
     """
     before = client.run(os.getpid)  # worker address -> pid
     killed: list[tuple[str, int, int]] = []
 
     def kill_one() -> None:
         deadline = time.monotonic() + KILL_DEADLINE
-        while not ready() and time.monotonic() < deadline:
+        busy: dict[str, int] = {}
+        while time.monotonic() < deadline:
+            if ready():
+                busy = {w: len(keys) for w, keys in client.processing().items() if keys}
+                if busy:
+                    break
             time.sleep(POLL)
-        busy = {w: len(keys) for w, keys in client.processing().items() if keys}
         victim = max(busy, key=busy.__getitem__) if busy else next(iter(before))
         killed.append((victim, before[victim], busy.get(victim, 0)))
         os.kill(before[victim], signal.SIGKILL)
