@@ -7,6 +7,7 @@ yardstick of the issue's goal (no step larger than 1.5× it).
 
 from __future__ import annotations
 
+import contextlib
 import math
 from pathlib import Path
 
@@ -685,6 +686,46 @@ def test_the_plots_mark_many_reconfigurations_as_a_band_and_one_unreachable_fram
     assert len(band) == 1
     xs = band[0].get_path().transformed(band[0].get_patch_transform()).vertices[:, 0]
     assert xs.min() == pytest.approx(11.5) and xs.max() == pytest.approx(12.5)
+
+
+def test_cli_q0_starts_the_path_there(tmp_path: Path, capsys) -> None:
+    # A hand path from a file (here a random smooth joint path's, its tip poses written as
+    # x, y, z, qx, qy, qz, qw) followed from the configuration the arm is in.
+    from scipy.spatial.transform import Rotation
+
+    arm = arm_ik.load_arm("human-left")
+    path = random_joint_path(arm, 60, np.random.default_rng(3))
+    quat = Rotation.from_matrix(path.poses[:, :3, :3]).as_quat()  # scalar last
+    rows = np.hstack([path.poses[:, :3, 3], quat])
+    hand = tmp_path / "hand.csv"
+    hand.write_text("x,y,z,qx,qy,qz,qw\n" + "".join(
+        ",".join(repr(float(v)) for v in row) + "\n" for row in rows))  # fmt: skip
+    q_cols = [f"q{j}" for j in range(1, 8)]
+
+    def first_row(*extra: str) -> np.ndarray:
+        out = tmp_path / f"o{len(extra)}"
+        code = main(["track", "--path", str(hand), "--out", str(out), "--no-animation", *extra])
+        assert code == 0
+        capsys.readouterr()
+        import pyarrow.parquet as pq
+
+        table = pq.read_table(out / "track.parquet").to_pydict()
+        assert all(table["success"]) and table["status"] == ["ok"] * 60
+        return np.array([table[c][0] for c in q_cols])
+
+    free = first_row()
+    started = first_row("--q0", *(repr(float(v)) for v in path.q[0]))
+    assert np.abs(started - path.q[0]).max() < 1e-6  # pinned: q0 solves frame 0
+    assert np.abs(free - path.q[0]).max() > 0.1  # without it the path starts elsewhere
+    for bad, message in ((["0"] * 6 + ["nan"], "'--q0': expected finite joint angles"),
+                         (["0"] * 3, "argument --q0: expected 7 arguments")):  # fmt: skip
+        with pytest.raises(SystemExit) if len(bad) != 7 else contextlib.nullcontext():
+            code = main(["track", "--frames", "4", "--no-animation", "--q0", *bad,
+                         "--out", str(tmp_path / "bad")])  # fmt: skip
+            assert code == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert message in err[-1] and (len(err) == 1 or len(bad) != 7), err
+    assert not (tmp_path / "bad").exists()
 
 
 def test_cli_bad_csv_is_one_line_exit_2(tmp_path: Path, capsys) -> None:

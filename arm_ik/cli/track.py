@@ -38,6 +38,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="weight of the objective (default: the library's)")  # fmt: skip
     p.add_argument("--max-joint-step", type=float, default=None, metavar="RAD",
                    help="largest joint step between frames [rad]")  # fmt: skip
+    p.add_argument("--q0", type=float, nargs=7, default=None, metavar="Q",
+                   help="the configuration the arm starts from, 7 joint angles [rad]; where it "
+                        "solves the first frame, the path starts at it exactly")  # fmt: skip
     p.add_argument("--out", default="results/track", help="output directory")
     p.add_argument("--no-animation", action="store_true", help="skip the GIF")
     p.add_argument("--fps", type=int, default=12, help="frames per second of the GIF")
@@ -87,7 +90,8 @@ def run(args: argparse.Namespace) -> int:
 
     assert isinstance(arm_obj, Arm)
     arm = arm_obj
-    result = track(arm, path.poses, objective=args.objective, weight=args.weight,
+    q0 = None if args.q0 is None else arm.check_q(args.q0, "--q0")[0][0]
+    result = track(arm, path.poses, q0=q0, objective=args.objective, weight=args.weight,
                    max_joint_step=args.max_joint_step)  # fmt: skip
     out = Path(args.out)
     try:
