@@ -268,6 +268,38 @@ def test_a_path_through_a_singular_window_changes_label_continuously(arms: dict)
     assert {1, 3} <= set(res.branch.tolist())  # the label swap of the generating path
 
 
+@pytest.mark.parametrize(
+    ("name", "start", "why"),
+    [("paper", [0.3, 0.0, -0.2, 1.0, 0.4, 0.0, 0.1], "q2 = q6 = 0: shoulder and wrist aligned"),
+     ("human-left", [0.5, math.pi / 2, 0.2, 0.8, 0.3, 0.0, 0.0], "q2 = π/2: the shoulder's "
+      "gimbal lock, the arm raised sideways")],
+)  # fmt: skip
+def test_a_q0_at_a_singular_joint_is_where_the_path_starts(
+    arms: dict, name: str, start: list[float], why: str
+) -> None:
+    # At a singular spherical joint only the sum (or difference) of its first and third angles
+    # reaches the hand: the closed form at q0's swivel splits them its own way, 0.40 / 0.50 rad
+    # from q0, so q0 was not pinned. The path started 0.40 / 0.21 rad from q0: frame 0 marked
+    # "reconfigure" on the paper arm, a 0.21 rad jump on human-left (whose largest step was
+    # then 2.1x the generating path's).
+    arm = arms[name]
+    q0 = np.asarray(start)
+    gen = _path(arm, 0, 200)
+    q = np.clip(gen.q - gen.q[0] + q0, arm.lower, arm.upper)  # a smooth path leaving q0
+    poses = arm.fk(q)
+    closed = all_solutions(arm, poses[0], float(swivel_of(arm, q0)))
+    assert np.nanmin(np.abs(closed.q - q0).max(axis=-1)) > 0.1, why  # not the closed form's
+    res = track(arm, poses, q0=q0)
+    assert np.array_equal(res.q[0], q0), why  # the path starts at q0 itself
+    assert (res.status == "ok").all() and res.reconfigurations.size == 0, why
+    assert res.max_step <= GOAL_RATIO * np.abs(np.diff(q, axis=0)).max(), why
+    assert res.position_error.max() < 1e-12 and res.orientation_error.max() < 1e-12
+    # A q0 that does not reach frame 0 to round-off is a start configuration, not frame 0.
+    moved = poses.copy()
+    moved[:, 0, 3] += 1e-9
+    assert np.abs(track(arm, moved, q0=q0).q[0] - q0).max() > 1e-6
+
+
 def test_without_q0_the_start_is_free_and_still_continuous(arms: dict) -> None:
     arm = arms["human-left"]
     path = _path(arm, 102)

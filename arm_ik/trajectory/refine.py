@@ -93,6 +93,10 @@ class Problem:
         prepared: the poses of the whole path, for the closed form.
         sampled: per frame of the whole path, the elbow signs with a valid sample, (T, 2).
         pinned: the first frame is fixed (it is ``q0`` itself).
+        pin_q: where ``q0`` solves the first frame but is not the closed form at its own
+            swivel (a singular spherical joint, whose first and third angles the closed form
+            splits its own way), ``(swivel, branch, q0)``: ``q0`` stands for that branch
+            there, in every evaluation of the refinement.
     """
 
     arm: Arm
@@ -104,6 +108,7 @@ class Problem:
     prepared: Prepared
     sampled: NDArray[np.bool_]
     pinned: bool = False
+    pin_q: tuple[float, int, NDArray[np.float64]] | None = None
 
     def branches(
         self, idx: NDArray[np.intp], swivels: NDArray[np.float64], b: NDArray[np.int64]
@@ -111,11 +116,18 @@ class Problem:
         """The 8 branches of run frames ``idx`` (N,) at ``swivels`` (N, M), ``b`` their branches.
 
         Evaluated at every elbow sign with a valid sample at the frame, and at ``b``'s (the
-        other sign's branches are invalid there).
+        other sign's branches are invalid there). With :attr:`pin_q`, the first frame's branch
+        at the pinned swivel is ``q0``.
         """
         elbows = self.sampled[self.frames[idx]].copy()
         elbows[np.arange(idx.size), b // 4] = True
-        return self.prepared.branches(self.frames[idx], swivels, elbows)
+        q, exists, valid = self.prepared.branches(self.frames[idx], swivels, elbows)
+        if self.pin_q is not None:
+            phi0, b0, q0 = self.pin_q
+            rows, cols = np.nonzero((idx == 0)[:, None] & (np.abs(swivels - phi0) <= 1e-12))
+            q[rows, cols, b0] = q0
+            exists[rows, cols, b0] = valid[rows, cols, b0] = True
+        return q, exists, valid
 
     def residual(
         self, b: NDArray[np.int64], phi: NDArray[np.float64], q: NDArray[np.float64]

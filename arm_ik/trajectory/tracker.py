@@ -39,7 +39,7 @@ from arm_ik.analytic import all_solutions, swivel_of, swivel_partition
 from arm_ik.exceptions import InvalidInputError
 from arm_ik.model import Arm
 from arm_ik.numeric import readonly
-from arm_ik.pose import as_poses
+from arm_ik.pose import as_poses, orientation_error, position_error
 from arm_ik.solve import ORIENTATION_TOLERANCE, POSITION_TOLERANCE, judge, solve
 from arm_ik.trajectory import objectives
 from arm_ik.trajectory.candidates import (
@@ -71,6 +71,10 @@ reconfiguration. Sample a path densely enough that its continuous motion stays b
 PIN_TOLERANCE = 1e-6
 """Largest L∞ difference [rad] between ``q0`` and a branch at its own swivel for which the path
 is pinned to start at ``q0`` exactly (``q0`` solves frame 0)."""
+PIN_POSE_TOLERANCE = 1e-12
+"""Largest position [m] and orientation [rad] error of ``q0`` at frame 0 for which a ``q0``
+that is not the closed form at its own swivel (a singular spherical joint) is still pinned: the
+path starts at ``q0`` itself."""
 SAMPLE_SPACING = math.radians(30.0)
 """Default largest spacing [rad] of the swivel samples inside a feasible piece."""
 STEP_NORMS = ("linf", "l2")
@@ -130,8 +134,11 @@ def track(
         poses: the tip pose of every frame in the arm's frame (``transform_tip_to_root``, or to
             the world with :attr:`arm_ik.Arm.base`), shape (T, 4, 4) (or (4, 4): T = 1).
         q0: the configuration the arm starts from [rad], shape (7,). Where it solves frame 0,
-            the path starts at it exactly (its branch and swivel); else the step from it to
-            frame 0 is costed and checked like any other.
+            the path starts at it exactly (its branch and swivel; at a singular spherical joint,
+            where the closed form splits the joint's first and third angles its own way, ``q0``
+            itself when it is within the limits and reaches frame 0 within
+            :data:`PIN_POSE_TOLERANCE`); else the step from it to frame 0 is costed and checked
+            like any other.
         max_joint_step: largest L∞ joint step [rad] between frames; a frame that can only be
             reached by a larger one is a ``"reconfigure"`` frame. Default
             :data:`RECONFIGURE_STEP`, as a threshold only. Where the path needs larger steps
@@ -200,13 +207,24 @@ def track(
     samples = np.concatenate([windows, samples], axis=1)
     q_samples = np.concatenate([q_win, sol.q], axis=1)
     valid = np.concatenate([valid_win, sol.valid & real[..., None]], axis=1)
-    pinned = False
+    pinned, pin_q = False, None
     if prev0 is not None:  # q0 reaches frame 0 itself: the path starts exactly there
         gap = np.where(valid[0, -1], np.abs(q_samples[0, -1] - prev0).max(axis=-1), np.inf)
         if gap.min() <= PIN_TOLERANCE:
+            pinned = True
+        elif _solves(arm, targets[0], prev0):
+            # A singular spherical joint: the closed form at q0's swivel splits its first and
+            # third angles its own way (maybe outside the limits), and q0 is another of that
+            # continuum of solutions. It stands for the branch nearest it there.
+            with np.errstate(invalid="ignore"):
+                near = np.abs(q_samples[0, -1] - prev0).max(axis=-1)
+            gap = np.where(np.isfinite(near), near, np.inf)
+            q_samples[0, -1, int(np.argmin(gap))] = prev0
+            pin_q = (float(samples[0, -1]), int(np.argmin(gap)), prev0)
+            pinned = True
+        if pinned:
             valid[0] = False
             valid[0, -1, int(np.argmin(gap))] = True
-            pinned = True
     reachable: NDArray[np.bool_] = np.asarray(valid.any(axis=(1, 2)))
     prepared = Prepared.of(arm, targets)
     sampled = usable_elbows(valid)
@@ -221,7 +239,7 @@ def track(
         frames = np.arange(a, z)
         problem = Problem(arm, frames, comps, scorer, q_prev,
                           np.ones(7) if wts is None else wts, prepared, sampled,
-                          pinned and a == 0)  # fmt: skip
+                          pinned and a == 0, pin_q if a == 0 else None)  # fmt: skip
         route = _best_route(arm, problem, samples[a:z], q_samples[a:z], valid[a:z], max_states,
                             windows.shape[1])  # fmt: skip
         if threshold < RECONFIGURE_STEP and _largest_step(problem, route) > threshold:
@@ -320,6 +338,18 @@ def _best_route(
         if _route_cost(p, joined, None) + 1e-12 < _route_cost(p, route, None):
             route = joined
     return route
+
+
+def _solves(arm: Arm, target: NDArray[np.float64], q: NDArray[np.float64]) -> bool:
+    """Whether ``q`` (7,) is within the limits and reaches ``target`` (4, 4) to round-off.
+
+    Pinocchio's FK within :data:`PIN_POSE_TOLERANCE` in position [m] and in orientation [rad].
+    """
+    if not bool(arm.within_limits(q)):
+        return False
+    reached = arm.fk(q)
+    return bool(position_error(target, reached) <= PIN_POSE_TOLERANCE
+                and orientation_error(target, reached) <= PIN_POSE_TOLERANCE)  # fmt: skip
 
 
 def _largest_step(p: Problem, route: Route) -> float:
