@@ -161,10 +161,10 @@ def test_a_path_ending_on_a_joint_limit_is_followed(arms: dict) -> None:
 
 
 def test_the_polish_step_solves_the_free_frames_with_the_fixed_ones_held() -> None:
-    # refine._bounded_step: a frame with equal bounds (a pinned q0) stays put, a frame whose
+    # banded.bounded_step: a frame with equal bounds (a pinned q0) stays put, a frame whose
     # solution leaves its bounds is held at the bound it crossed, and the others solve the
     # system given those (clipping the free solution instead was wrong by their coupling).
-    from arm_ik.trajectory.refine import _bounded_step
+    from arm_ik.trajectory.banded import bounded_step as _bounded_step
 
     rng = np.random.default_rng(7)
     n = 30
@@ -298,6 +298,67 @@ def test_a_q0_at_a_singular_joint_is_where_the_path_starts(
     moved = poses.copy()
     moved[:, 0, 3] += 1e-9
     assert np.abs(track(arm, moved, q0=q0).q[0] - q0).max() > 1e-6
+
+
+def test_a_free_split_moves_without_moving_the_hand(arms: dict) -> None:
+    # splits.towards: at an exactly aligned spherical joint, (t1 + λ, t3 − σλ) is the same hand
+    # pose; the split is moved towards a reference within the limits, and nothing else moves.
+    from arm_ik.trajectory import splits
+
+    for name, j, value in (("paper", 5, 0.0), ("human-left", 1, math.pi / 2)):
+        arm = arms[name]
+        rng = np.random.default_rng(4)
+        q = np.clip(rng.uniform(arm.lower, arm.upper, (50, 7)), arm.lower, arm.upper)
+        q[:25, j] = value  # 25 aligned, 25 not
+        ref = np.clip(q + rng.normal(0.0, 0.3, q.shape), arm.lower, arm.upper)
+        assert splits.free(arm, q).tolist() == [True] * 25 + [False] * 25
+        moved = splits.towards(arm, q, ref, (0.0, 0.05))
+        assert moved.shape == (2, 50, 7)
+        pose, reached = arm.fk(q), arm.fk(moved[0])
+        assert np.abs(reached - pose).max() < 1e-12, name  # the hand stays
+        assert arm.within_limits(moved[0]).all() and arm.within_limits(moved[1]).all()
+        np.testing.assert_array_equal(moved[:, 25:], np.broadcast_to(q[25:], (2, 25, 7)))
+        first = 0 if j == 1 else 4
+        cols = [first, first + 2]
+        before = np.abs(q[:25, cols] - ref[:25, cols]).max(axis=1)
+        after = np.abs(moved[0][:25][:, cols] - ref[:25, cols]).max(axis=1)
+        assert (after <= before + 1e-12).all() and (after < before - 0.05).sum() > 10, name
+        others = [c for c in range(7) if c not in cols]
+        np.testing.assert_array_equal(moved[0][:, others], q[:, others])
+
+
+@pytest.mark.parametrize(
+    ("name", "joint", "value", "seed", "before"),
+    [("paper", 5, 0.0, 0, "a 1.326 rad reconfiguration at frame 66"),
+     ("paper", 1, 0.0, 1, "a 0.477 rad reconfiguration at frame 1"),
+     ("human-left", 1, math.pi / 2, 1, "a 0.823 rad reconfiguration at frame 1"),
+     ("paper", 5, 0.0, 6, "with the search's band of splits alone, unsmoothed, 2.07x")],
+)  # fmt: skip
+def test_a_path_that_keeps_a_joint_aligned_is_followed_continuously(
+    arms: dict, name: str, joint: int, value: float, seed: int, before: str
+) -> None:
+    # A smooth joint path with the paper arm's wrist held straight (q6 = 0) or shoulder at
+    # q2 = 0, or the human arm's shoulder held at its gimbal lock (q2 = π/2): every frame is
+    # on a singularity, where the closed form splits the joint's first and third angles its own
+    # way and those splits jump from frame to frame. Before splits.py: ``before``.
+    from arm_ik.trajectory import splits
+
+    arm = arms[name]
+    gen = _path(arm, seed, 200)
+    q = gen.q.copy()
+    q[:, joint] = value
+    res = track(arm, arm.fk(q), q0=q[0])
+    assert (res.status == "ok").all() and res.reconfigurations.size == 0, before
+    assert res.max_step <= GOAL_RATIO * np.abs(np.diff(q, axis=0)).max(), before
+    assert res.joint_step.max() <= 0.1
+    assert res.position_error.max() < 2e-12 and res.orientation_error.max() < 2e-12
+    assert arm.within_limits(res.q).all() and np.array_equal(res.q[0], q[0])
+    # The route lies on the singularity: its splits are not the closed form's.
+    on = splits.free(arm, res.q)
+    closed = all_solutions(arm, arm.fk(q), res.swivel)
+    rows = np.arange(len(res))
+    apart = np.abs(closed.q[rows, res.branch] - res.q).max(axis=1) > 1e-6
+    assert on.sum() > 150 and apart.sum() > 100, (on.sum(), apart.sum())
 
 
 def test_without_q0_the_start_is_free_and_still_continuous(arms: dict) -> None:

@@ -29,17 +29,24 @@ round-off:
   on those frames alone, frames of one parity at a time (each frame's cost then depends on fixed
   neighbours), over every valid branch, with radius halving from 0.2 rad to 1e-9 rad; a
   candidate must keep both its steps within their caps.
+
+Frames whose configuration is split unlike the closed form at its swivel (a spherical joint
+exactly aligned, :mod:`~arm_ik.trajectory.splits`; a pinned ``q0`` at such a joint) are held by
+both: :meth:`Problem.holding` marks them, and :func:`smooth_held` then solves their free splits
+for least motion.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from arm_ik.model import Arm
+from arm_ik.trajectory import splits
+from arm_ik.trajectory.banded import bounded_step as _bounded_step
 from arm_ik.trajectory.candidates import Components, Prepared
 from arm_ik.trajectory.search import MAX_TURN, Route, Scorer
 
@@ -51,8 +58,6 @@ CURVE_STEP = 1e-6
 """Central-difference step [rad] of ``∂q/∂φ`` and ``∂²q/∂φ²`` in :func:`polish` (within a
 spherical joint's singular window the joints turn by up to π within a fraction of a degree of
 swivel: 1e-4 rad straddled such windows)."""
-ACTIVE_ROUNDS = 4
-"""Solves at most per step of :func:`polish` (each fixes the frames that left their bounds)."""
 TRIALS = 6
 """Levenberg–Marquardt dampings tried per iteration of :func:`polish` (×10 each)."""
 JUMP = 3.0
@@ -79,6 +84,10 @@ LOCAL_SPREAD = 3
 """Frames on each side of a large step that :func:`local` moves too."""
 
 
+Held = tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]
+"""Held frames of a run: ``(rows, swivels, branches, q)``, rows ascending."""
+
+
 @dataclass(frozen=True)
 class Problem:
     """One run of reachable frames to refine.
@@ -93,10 +102,12 @@ class Problem:
         prepared: the poses of the whole path, for the closed form.
         sampled: per frame of the whole path, the elbow signs with a valid sample, (T, 2).
         pinned: the first frame is fixed (it is ``q0`` itself).
-        pin_q: where ``q0`` solves the first frame but is not the closed form at its own
-            swivel (a singular spherical joint, whose first and third angles the closed form
-            splits its own way), ``(swivel, branch, q0)``: ``q0`` stands for that branch
-            there, in every evaluation of the refinement.
+        pin_exact: ``q0`` is the first frame but not the closed form at its swivel (a
+            singular spherical joint, whose first and third angles the closed form splits its
+            own way): the refinement holds it (:meth:`holding`).
+        held: frames the refinement keeps as they are, ``(rows, swivels, branches, q)``: at
+            each held row's swivel its branch is its ``q`` in every evaluation
+            (:meth:`branches`), and its swivel is fixed (:func:`_boxes`).
     """
 
     arm: Arm
@@ -108,7 +119,8 @@ class Problem:
     prepared: Prepared
     sampled: NDArray[np.bool_]
     pinned: bool = False
-    pin_q: tuple[float, int, NDArray[np.float64]] | None = None
+    pin_exact: bool = False
+    held: Held | None = None
 
     def branches(
         self, idx: NDArray[np.intp], swivels: NDArray[np.float64], b: NDArray[np.int64]
@@ -116,18 +128,38 @@ class Problem:
         """The 8 branches of run frames ``idx`` (N,) at ``swivels`` (N, M), ``b`` their branches.
 
         Evaluated at every elbow sign with a valid sample at the frame, and at ``b``'s (the
-        other sign's branches are invalid there). With :attr:`pin_q`, the first frame's branch
-        at the pinned swivel is ``q0``.
+        other sign's branches are invalid there). At a :attr:`held` frame's own swivel, its
+        branch is its held configuration.
         """
         elbows = self.sampled[self.frames[idx]].copy()
         elbows[np.arange(idx.size), b // 4] = True
         q, exists, valid = self.prepared.branches(self.frames[idx], swivels, elbows)
-        if self.pin_q is not None:
-            phi0, b0, q0 = self.pin_q
-            rows, cols = np.nonzero((idx == 0)[:, None] & (np.abs(swivels - phi0) <= 1e-12))
-            q[rows, cols, b0] = q0
-            exists[rows, cols, b0] = valid[rows, cols, b0] = True
+        if self.held is not None:
+            rows, phi_h, b_h, q_h = self.held
+            pos = np.minimum(np.searchsorted(rows, idx), rows.size - 1)
+            at = (rows[pos] == idx)[:, None] & (np.abs(swivels - phi_h[pos][:, None]) <= 1e-12)
+            i, m = np.nonzero(at)
+            q[i, m, b_h[pos[i]]] = q_h[pos[i]]
+            exists[i, m, b_h[pos[i]]] = valid[i, m, b_h[pos[i]]] = True
         return q, exists, valid
+
+    def holding(self, route: Route) -> Problem:
+        """This problem with ``route``'s held frames: those split unlike the closed form.
+
+        A frame whose configuration is one of :func:`arm_ik.trajectory.splits.towards`'s (a
+        joint exactly aligned, its split moved towards its neighbour by the search), and the
+        first frame where it is ``q0`` itself (:attr:`pin_exact`).
+        """
+        rows = np.arange(route.swivel.size)
+        closed = replace(self, held=None).branches(rows, route.swivel[:, None], route.branch)[0]
+        mask = splits.held(self.arm, route.q, closed[rows, 0, route.branch])
+        if self.pin_exact:
+            mask[0] = True
+        if not mask.any():
+            return replace(self, held=None)
+        idx = np.flatnonzero(mask)
+        return replace(self, held=(idx, route.swivel[idx].copy(), route.branch[idx].copy(),
+                                   route.q[idx].copy()))  # fmt: skip
 
     def residual(
         self, b: NDArray[np.int64], phi: NDArray[np.float64], q: NDArray[np.float64]
@@ -160,6 +192,9 @@ def _boxes(
     lo, hi = np.minimum(lo + margin, phi), np.maximum(hi - margin, phi)
     if p.pinned:
         lo[0] = hi[0] = phi[0]
+    if p.held is not None:
+        rows = p.held[0]
+        lo[rows] = hi[rows] = phi[rows]
     return lo, hi
 
 
@@ -374,44 +409,6 @@ def _to_wrap(
     return np.asarray(np.where(d >= 0, d, np.inf).min(axis=1))
 
 
-def _bounded_step(
-    band: NDArray[np.float64], grad: NDArray[np.float64], lo: NDArray[np.float64],
-    hi: NDArray[np.float64],
-) -> NDArray[np.float64]:  # fmt: skip
-    """The step ``x`` in ``[lo, hi]`` solving ``A x = −grad`` (``A`` tridiagonal, SciPy's ``band``).
-
-    A frame whose bounds are equal (pinned) is fixed; a frame whose solution leaves its bounds
-    is fixed at the bound it crossed and the others are solved again (at most
-    :data:`ACTIVE_ROUNDS` times), so the free frames' steps account for the fixed ones.
-    Clipping the free solution instead makes every step of a path with a fixed frame wrong by
-    that frame's coupling.
-    """
-    from scipy.linalg import solveh_banded  # SciPy only when tracking: import arm_ik stays light
-
-    n = grad.size
-    fixed = lo >= hi
-    x_fixed = np.where(fixed, np.minimum(lo, hi), 0.0)
-    x = x_fixed
-    for _ in range(ACTIVE_ROUNDS):
-        d, off, r = band[1].copy(), band[0, 1:].copy(), -grad
-        r = r - np.concatenate([[0.0], np.where(fixed[:-1], off * x_fixed[:-1], 0.0)])
-        r = r - np.concatenate([np.where(fixed[1:], off * x_fixed[1:], 0.0), [0.0]])
-        off = np.where(fixed[:-1] | fixed[1:], 0.0, off)
-        d, r = np.where(fixed, 1.0, d), np.where(fixed, x_fixed, r)
-        if n == 1:  # a 1 × 1 system (SciPy's banded solver refuses an empty off-diagonal)
-            if d[0] <= 0:
-                raise np.linalg.LinAlgError("not positive definite")
-            x = r / d
-        else:
-            x = solveh_banded(np.stack([np.concatenate([[0.0], off]), d]), r)
-        out = ~fixed & ((x < lo) | (x > hi))
-        if not out.any():
-            return np.asarray(x)
-        x_fixed = np.where(out, np.clip(x, lo, hi), x_fixed)
-        fixed = fixed | out
-    return np.asarray(np.clip(x, lo, hi))
-
-
 def _relabel(
     p: Problem, phi: NDArray[np.float64], b: NDArray[np.int64], q: NDArray[np.float64],
     q_all: NDArray[np.float64], valid: NDArray[np.bool_], mask: NDArray[np.bool_],
@@ -433,6 +430,8 @@ def _relabel(
     nb = np.argmin(local, axis=1)
     if p.pinned:
         nb[0] = b[0]
+    if p.held is not None:
+        nb[p.held[0]] = b[p.held[0]]
     if (nb == b).all():
         return b, q, cost
     rows = np.arange(n)
@@ -441,6 +440,26 @@ def _relabel(
     if cost_n < cost and _within(p, q_n, caps):
         return nb, q_n, cost_n
     return b, q, cost
+
+
+def smooth_held(p: Problem, route: Route) -> Route:
+    """The held frames' free splits made continuous (:func:`~arm_ik.trajectory.splits.smooth`).
+
+    Kept if that lowers the polish's cost and keeps every step within its cap (:func:`_caps`);
+    a pinned first frame (``q0``) stays as it is.
+    """
+    if p.held is None:
+        return route
+    rows = p.held[0][p.held[0] > 0] if p.pinned else p.held[0]
+    q = route.q
+    mask = _steps(q) <= p.scorer.step.threshold
+    q_n = splits.smooth(p.arm, q, rows, mask, p.joint_weights, p.q_prev)
+    b, phi = route.branch, route.swivel
+    if p.total(q_n, p.residual(b, phi, q_n), mask) < p.total(q, p.residual(b, phi, q), mask) and (
+        _within(p, q_n, _caps(p, q))
+    ):
+        return Route(phi, b, q_n)
+    return route
 
 
 def local(p: Problem, route: Route) -> Route:
@@ -456,6 +475,8 @@ def local(p: Problem, route: Route) -> Route:
         return route
     near = np.concatenate([large + k for k in range(-LOCAL_SPREAD, LOCAL_SPREAD + 2)])
     frames = np.unique(np.clip(near, 1 if p.pinned else 0, n - 1))
+    if p.held is not None:
+        frames = np.setdiff1d(frames, p.held[0])
     mask = np.concatenate([steps <= threshold, [False]])  # step t → t + 1 counts
     mask_prev = np.concatenate([[p.q_prev is not None], steps <= threshold])
     caps, cap_first = _caps(p, q)

@@ -52,7 +52,7 @@ from numpy.typing import NDArray
 from arm_ik.analytic import compiled
 from arm_ik.model import Arm
 from arm_ik.numeric import TWO_PI, wrap
-from arm_ik.trajectory import objectives
+from arm_ik.trajectory import objectives, splits
 from arm_ik.trajectory.candidates import Prepared, alignment, kernels, usable_elbows
 from arm_ik.trajectory.objectives import Context
 
@@ -62,6 +62,15 @@ SHEET_WIDTH = 0.5
 """Width [rad] of the bins of the first angle of each spherical joint (joints 1 and 5) that
 also tell states apart: near a singularity, configurations a tiny swivel apart split those
 angles very differently (two sheets of one branch), and both must survive the pruning."""
+FREE_SHEET_WIDTH = 0.05
+"""Sheet width [rad] at frames with an exactly aligned joint, whose split is then the free
+motion (:mod:`~arm_ik.trajectory.splits`): one state per 0.5 rad of split would keep only the
+least-motion split, which can drift into a joint limit."""
+SPLIT_REFS = 8
+"""States of the frame before (the cheapest) towards which each free sample's split is moved
+(:mod:`~arm_ik.trajectory.splits`). On 30 paths per case that keep a joint exactly aligned,
+4 lost one more path than 8 (the paper arm with both joints aligned); all 44 states lost the
+same one, at up to 2.4x the time (``docs/trajectories.md``)."""
 MAX_STATES = 40
 """States kept per frame (the cheapest bins). 16 lost four paper paths of
 ``scripts/bench_track.py`` to pruning and 32 one (``docs/trajectories.md``): a wide band of one
@@ -169,12 +178,41 @@ class Scorer:
 def _start(
     scorer: Scorer, frame: int, phi: NDArray[np.float64], q: NDArray[np.float64],
     valid: NDArray[np.bool_], q_prev: NDArray[np.float64] | None,
-) -> States:  # fmt: skip
+    free: NDArray[np.bool_] | None,
+) -> tuple[States, int]:  # fmt: skip
+    """The first frame's states, and how many of them (the first) are its samples."""
     j, b = np.nonzero(valid)
-    qs = q[j, b]
-    cost = np.zeros(j.size) if q_prev is None else scorer.step(qs - q_prev)
-    cost = cost + scorer.objective(frame, b, phi[j], qs)
-    return States(phi[j], b, qs, cost, np.full(j.size, -1))
+    phi_s, b_s, qs = phi[j], b, q[j, b]
+    count = j.size
+    if q_prev is not None and free is not None and free.any():
+        e_phi, e_b, e_q = _resplit(scorer.arm, phi, q, free, q_prev[None])
+        phi_s, b_s, qs = (
+            np.concatenate([phi_s, e_phi]),
+            np.concatenate([b_s, e_b]),
+            np.vstack([qs, e_q]),
+        )
+    cost = np.zeros(b_s.size) if q_prev is None else scorer.step(qs - q_prev)
+    cost = cost + scorer.objective(frame, b_s, phi_s, qs)
+    return States(phi_s, b_s, qs, cost, np.full(b_s.size, -1)), count
+
+
+def _resplit(
+    arm: Arm, phi: NDArray[np.float64], q: NDArray[np.float64], free: NDArray[np.bool_],
+    refs: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:  # fmt: skip
+    """Each free sample (``free`` (J, 8) of ``q`` (J, 8, 7)) split towards each of ``refs`` (S, 7).
+
+    Returns ``(phi, branch, q)`` of those that moved (:func:`arm_ik.trajectory.splits.towards`).
+    """
+    fj, fb = np.nonzero(free)
+    s = refs.shape[0]
+    src = np.repeat(q[fj, fb], s, axis=0)
+    ref = np.tile(refs, (fj.size, 1))
+    moved = splits.towards(arm, src, ref, (0.0, *SPREAD))  # a band of splits, as of swivels
+    changed = np.abs(moved - src).max(axis=2) > 0.0
+    k = moved.shape[0]
+    return (np.tile(np.repeat(phi[fj], s), k)[changed.ravel()],
+            np.tile(np.repeat(fb, s), k)[changed.ravel()], moved[changed])  # fmt: skip
 
 
 def _near(arm: Arm, q: NDArray[np.float64]) -> NDArray[np.bool_]:
@@ -195,6 +233,7 @@ def sweep(
     *,
     max_states: int = MAX_STATES,
     windows: int = 0,
+    free: NDArray[np.bool_] | None = None,
 ) -> list[States]:
     """The DP through a run of reachable frames (see the module docstring): every frame's states.
 
@@ -214,6 +253,11 @@ def sweep(
             (:func:`~arm_ik.trajectory.candidates.window_samples`): the states they reach are
             pruned apart, :data:`WINDOW_STATES` of them kept besides the ``max_states`` others,
             so that they add states near a singular crossing and never crowd out the others.
+        free: which valid samples have a spherical joint exactly aligned
+            (:func:`arm_ik.trajectory.splits.free`), shape (n, J, 8), or ``None``. Each such
+            sample is also offered split towards each state of the frame before
+            (:mod:`~arm_ik.trajectory.splits`): along a hand path that keeps a joint aligned,
+            the closed form's own splits jump from frame to frame.
     """
     k = kernels()
     c = compiled.arm_constants(arm)
@@ -222,13 +266,17 @@ def sweep(
     w = np.ones(7) if scorer.step.weights is None else scorer.step.weights
     costs = (w, weighted, scorer.step.threshold, STEEP_STEP, RECONFIGURE_PENALTY)
     bins = (BIN_WIDTH, N_BINS, SHEET_WIDTH, N_SHEETS)
+    fine_bins = (BIN_WIDTH, N_BINS, FREE_SHEET_WIDTH, math.ceil(2.0 * TWO_PI / FREE_SHEET_WIDTH))
     spread = np.array(SPREAD)
     sampled = usable_elbows(valid_all)
     n = rows.size
     history: list[States] = []
-    st = _start(scorer, int(frames[0]), samples[0], q_all[0], valid_all[0], q_prev)
-    keep = k.prune(st.phi, st.branch, st.q, st.cost, np.nonzero(valid_all[0])[0] < windows,
-                   max_states, WINDOW_STATES, *bins)  # fmt: skip
+    st, count = _start(scorer, int(frames[0]), samples[0], q_all[0], valid_all[0], q_prev,
+                       None if free is None else free[0])  # fmt: skip
+    in_window0 = np.zeros(st.phi.size, dtype=bool)
+    in_window0[:count] = np.nonzero(valid_all[0])[0] < windows
+    keep = k.prune(st.phi, st.branch, st.q, st.cost, in_window0, max_states, WINDOW_STATES,
+                   *bins)  # fmt: skip
     st = st.take(keep)
     history.append(st)
     for t in range(1, n):
@@ -236,18 +284,29 @@ def sweep(
         # spread) and the frame's samples, each from the state that makes it cheapest.
         j, b = np.nonzero(valid_all[t])
         in_window = j < windows
+        sample_phi, sample_q, sample_b = samples[t, j], q_all[t, j, b], b.astype(np.int64)
+        if free is not None and free[t].any():  # a joint aligned: splits towards the states
+            refs = st.q[np.argsort(st.cost, kind="stable")[:SPLIT_REFS]]
+            e_phi, e_b, e_q = _resplit(arm, samples[t], q_all[t], free[t], refs)
+            sample_phi = np.concatenate([sample_phi, e_phi])
+            sample_b = np.concatenate([sample_b, e_b])
+            sample_q = np.vstack([sample_q, e_q])
+            in_window = np.concatenate([in_window, np.zeros(e_phi.size, dtype=bool)])
         # Window samples only from states near an alignment.
         near = _near(arm, st.q) if in_window.any() else np.ones(st.phi.size, dtype=bool)
         # Continuations evaluate the elbow signs of this frame's samples and of the states.
         elbows = sampled[t] | np.bincount(st.branch // 4, minlength=2).astype(bool)
         phi_n, b_n, q_n, cost_n, back_n, from_window, _ = k.successors(
             c.joints, c.limits, prepared.data, rows[t], elbows, st.phi, st.q, st.cost,
-            samples[t, j], np.ascontiguousarray(q_all[t, j, b]), b.astype(np.int64),
+            sample_phi, np.ascontiguousarray(sample_q), sample_b,
             in_window, near, *costs, FD_STEP, MAX_TURN, spread, CONTINUED_BRANCHES,
         )  # fmt: skip
         cost_n = cost_n + scorer.objective(int(frames[t]), b_n, phi_n, q_n)
         phi_n = wrap(phi_n)
-        keep = k.prune(phi_n, b_n, q_n, cost_n, from_window, max_states, WINDOW_STATES, *bins)
+        # Where a joint is aligned, its split is the free motion: finer sheets keep a band of it.
+        fine = free is not None and free[t].any()
+        keep = k.prune(phi_n, b_n, q_n, cost_n, from_window, max_states, WINDOW_STATES,
+                       *(fine_bins if fine else bins))  # fmt: skip
         st = States(phi_n[keep], b_n[keep], q_n[keep], cost_n[keep], back_n[keep])
         history.append(st)
     return history

@@ -20,6 +20,12 @@ and 8 closed-form branches. :func:`track` chooses one in three stages, all on th
    feasible pieces, and a local search where a step stays large; each frame is finally the
    closed form at its chosen swivel and branch, exact to round-off.
 
+Where a spherical joint is exactly aligned, its first and third angles split a sum that alone
+reaches the hand, and the closed form's split is arbitrary: the search also offers such samples
+split towards its states, and the refinement holds those frames and solves their splits for
+least motion (:mod:`~arm_ik.trajectory.splits`), so a hand path that keeps a joint aligned is
+followed continuously too.
+
 Frames with no feasible swivel are data, not errors: they get the analytic solver's closest
 configuration and its reason; the runs of reachable frames around them are tracked separately.
 A frame reached by a step larger than the threshold (``max_joint_step``, or
@@ -41,7 +47,7 @@ from arm_ik.model import Arm
 from arm_ik.numeric import readonly
 from arm_ik.pose import as_poses, orientation_error, position_error
 from arm_ik.solve import ORIENTATION_TOLERANCE, POSITION_TOLERANCE, judge, solve
-from arm_ik.trajectory import objectives
+from arm_ik.trajectory import objectives, splits
 from arm_ik.trajectory.candidates import (
     Prepared,
     components,
@@ -52,7 +58,7 @@ from arm_ik.trajectory.candidates import (
     window_samples,
 )
 from arm_ik.trajectory.objectives import DEFAULT_WEIGHT, OBJECTIVES
-from arm_ik.trajectory.refine import Problem, local, polish
+from arm_ik.trajectory.refine import Problem, local, polish, smooth_held
 from arm_ik.trajectory.result import STATUS_RECONFIGURE, TrackResult
 from arm_ik.trajectory.search import (
     MAX_STATES,
@@ -207,7 +213,7 @@ def track(
     samples = np.concatenate([windows, samples], axis=1)
     q_samples = np.concatenate([q_win, sol.q], axis=1)
     valid = np.concatenate([valid_win, sol.valid & real[..., None]], axis=1)
-    pinned, pin_q = False, None
+    pinned = pin_exact = False
     if prev0 is not None:  # q0 reaches frame 0 itself: the path starts exactly there
         gap = np.where(valid[0, -1], np.abs(q_samples[0, -1] - prev0).max(axis=-1), np.inf)
         if gap.min() <= PIN_TOLERANCE:
@@ -220,12 +226,15 @@ def track(
                 near = np.abs(q_samples[0, -1] - prev0).max(axis=-1)
             gap = np.where(np.isfinite(near), near, np.inf)
             q_samples[0, -1, int(np.argmin(gap))] = prev0
-            pin_q = (float(samples[0, -1]), int(np.argmin(gap)), prev0)
-            pinned = True
+            pinned = pin_exact = True
         if pinned:
             valid[0] = False
             valid[0, -1, int(np.argmin(gap))] = True
     reachable: NDArray[np.bool_] = np.asarray(valid.any(axis=(1, 2)))
+    # Samples with a spherical joint exactly aligned: their splits are free (splits.py).
+    free = np.zeros_like(valid)
+    free[valid] = splits.free(arm, q_samples[valid])
+    free_or_none = free if free.any() else None
     prepared = Prepared.of(arm, targets)
     sampled = usable_elbows(valid)
     ctx = objectives.context(arm, targets, comps, objective, down=down, head=head)
@@ -239,16 +248,17 @@ def track(
         frames = np.arange(a, z)
         problem = Problem(arm, frames, comps, scorer, q_prev,
                           np.ones(7) if wts is None else wts, prepared, sampled,
-                          pinned and a == 0, pin_q if a == 0 else None)  # fmt: skip
+                          pinned and a == 0, pin_exact and a == 0)  # fmt: skip
+        run_free = None if free_or_none is None else free_or_none[a:z]
         route = _best_route(arm, problem, samples[a:z], q_samples[a:z], valid[a:z], max_states,
-                            windows.shape[1])  # fmt: skip
+                            windows.shape[1], run_free)  # fmt: skip
         if threshold < RECONFIGURE_STEP and _largest_step(problem, route) > threshold:
             # The path needs steps beyond max_joint_step: the route of least motion (searched
             # at the default threshold) may exceed it less than the one that avoided it.
             loose = replace(problem, scorer=Scorer(arm, ctx, float(weight),
                                                    StepCost(wts, RECONFIGURE_STEP)))  # fmt: skip
             other = _best_route(arm, loose, samples[a:z], q_samples[a:z], valid[a:z],
-                                max_states, windows.shape[1])  # fmt: skip
+                                max_states, windows.shape[1], run_free)  # fmt: skip
             if _largest_step(problem, other) < _largest_step(problem, route):
                 route = other
         q[a:z], swivel[a:z], branch[a:z] = route.q, route.swivel, route.branch
@@ -293,7 +303,7 @@ def track(
 
 def _best_route(
     arm: Arm, p: Problem, samples: NDArray[np.float64], q_all: NDArray[np.float64],
-    valid: NDArray[np.bool_], max_states: int, windows: int,
+    valid: NDArray[np.bool_], max_states: int, windows: int, free: NDArray[np.bool_] | None,
 ) -> Route:  # fmt: skip
     """Sweep forwards and backwards, join the two at their best meeting frame, refine.
 
@@ -307,9 +317,24 @@ def _best_route(
     :data:`~arm_ik.trajectory.search.STEEP_STEP`, one more starts free from the run's last
     frame; the best meeting of it with the forward sweep, refined, replaces the route if it
     costs less. A path whose refined route has no such step never runs it.
+
+    ``free`` marks the samples with an exactly aligned joint (:mod:`~arm_ik.trajectory.splits`),
+    or is ``None``: the sweeps also offer them split towards each state, and the refinement
+    holds the frames whose split the search chose so.
     """
     forward = sweep(arm, p.prepared, samples, q_all, valid, p.scorer, p.frames, p.q_prev,
-                    max_states=max_states, windows=windows)  # fmt: skip
+                    max_states=max_states, windows=windows, free=free)  # fmt: skip
+
+    def refined(route: Route) -> Route:
+        if free is None and not p.pin_exact:
+            return polish(p, local(p, polish(p, route)))
+        held = p.holding(route)  # frames split unlike the closed form stay so (splits.py)
+        route = polish(held, local(held, polish(held, route)))
+        if held.held is None or free is None:
+            return route
+        route = smooth_held(held, route)  # their splits made continuous, then the rest again
+        return polish(held.holding(route), route)
+
     route = backtrack(forward, int(np.argmin(forward[-1].cost)))
     for _ in range(REPAIRS):
         steps = np.abs(np.diff(route.q, axis=0)).max(axis=1)
@@ -318,8 +343,8 @@ def _best_route(
             break
         k = int(jumps[0])  # the first jump k -> k + 1: sweep back from frame k + 1 to the start
         back = sweep(arm, p.prepared, samples[k::-1], q_all[k::-1], valid[k::-1], p.scorer,
-                     p.frames[k::-1], route.q[k + 1], max_states=max_states,
-                     windows=windows)  # fmt: skip
+                     p.frames[k::-1], route.q[k + 1], max_states=max_states, windows=windows,
+                     free=None if free is None else free[k::-1])  # fmt: skip
         head = meet(p.scorer, forward[: k + 1], back[::-1])
         if _route_cost(p, head, route.q[k + 1]) + 1e-12 < _route_cost(
             p, _cut(route, k + 1), route.q[k + 1]
@@ -329,12 +354,12 @@ def _best_route(
                           np.concatenate([head.q, route.q[k + 1 :]]))  # fmt: skip
         else:
             break
-    route = polish(p, local(p, polish(p, route)))
+    route = refined(route)
     if _steep(route).size:  # still a steep step: a backward sweep from the run's far end
         back = sweep(arm, p.prepared, samples[::-1], q_all[::-1], valid[::-1], p.scorer,
-                     p.frames[::-1], None, max_states=max_states, windows=windows)  # fmt: skip
-        joined = meet(p.scorer, forward, back[::-1])
-        joined = polish(p, local(p, polish(p, joined)))
+                     p.frames[::-1], None, max_states=max_states, windows=windows,
+                     free=None if free is None else free[::-1])  # fmt: skip
+        joined = refined(meet(p.scorer, forward, back[::-1]))
         if _route_cost(p, joined, None) + 1e-12 < _route_cost(p, route, None):
             route = joined
     return route
