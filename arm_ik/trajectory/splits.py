@@ -29,6 +29,7 @@ from arm_ik.analytic import srs_geometry
 from arm_ik.analytic.limits import SPLIT_BUDGET, wrap_joint
 from arm_ik.model import Arm
 from arm_ik.numeric import TWO_PI, wrap
+from arm_ik.trajectory.candidates import alignment
 
 FREE_KAPPA = 1e-10
 """Distance ``κ = |a × R c|`` from alignment below which a joint's split is free: a shift of up
@@ -60,9 +61,19 @@ def freedom(arm: Arm, q: NDArray[np.float64]) -> tuple[tuple[NDArray[np.float64]
 
 
 def free(arm: Arm, q: NDArray[np.float64]) -> NDArray[np.bool_]:
-    """Which configurations (..., 7) have a joint within :data:`FREE_KAPPA` of alignment."""
-    (ks, _), (kw, _) = freedom(arm, q)
-    return np.asarray((ks <= FREE_KAPPA) | (kw <= FREE_KAPPA))
+    """Which configurations (..., 7) have a joint within :data:`FREE_KAPPA` of alignment.
+
+    :func:`freedom` runs only on those whose ``|a · R c|`` (a few products,
+    :func:`~arm_ik.trajectory.candidates.alignment`) is within 1e-9 of 1: ``κ ≤ 1e-10`` means
+    ``1 − |a · R c| ≤ κ²``.
+    """
+    fs, fw = alignment(arm, q)
+    near = np.asarray((np.abs(fs) > 1.0 - 1e-9) | (np.abs(fw) > 1.0 - 1e-9))
+    out = np.zeros(near.shape, dtype=bool)
+    if near.any():
+        (ks, _), (kw, _) = freedom(arm, q[near])
+        out[near] = (ks <= FREE_KAPPA) | (kw <= FREE_KAPPA)
+    return out
 
 
 def _shift_intervals(
