@@ -9,13 +9,14 @@ level), so along a hand path that keeps a joint exactly aligned — the paper ar
 straight (``q6 = 0``), a human arm's shoulder held at its gimbal lock (``q2 = π/2``) — the
 configurations it returns jump from frame to frame while a continuous exact path exists. The
 tracker adds, at such frames, each sample's configuration with its split moved towards each
-predecessor state (:func:`towards`), and the refinement keeps those frames' configurations
-(:func:`held`).
+predecessor state (:func:`towards`); the refinement keeps those frames' configurations
+(:func:`held`) and then solves their splits for least motion (:func:`smooth`).
 
 The shift is bounded by the exact solver's own budget
-(:data:`arm_ik.analytic.limits.SPLIT_BUDGET`: at most 1e-12 rad of rotation, which is what
-:func:`arm_ik.analytic.limits.fit_split` spends to bring a split into the limits), so every such
-configuration reaches its frame to round-off, and by the joint limits.
+(:data:`arm_ik.analytic.limits.SPLIT_BUDGET`: at most 1e-12 rad of rotation per joint, which is
+what :func:`arm_ik.analytic.limits.fit_split` spends to bring a split into the limits), so every
+such configuration reaches its frame within 1e-12 rad per shifted joint, and by the joint
+limits.
 """
 
 from __future__ import annotations
