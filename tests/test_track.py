@@ -361,6 +361,22 @@ def test_a_path_that_keeps_a_joint_aligned_is_followed_continuously(
     assert on.sum() > 150 and apart.sum() > 100, (on.sum(), apart.sum())
 
 
+@pytest.mark.parametrize(("seed", "before"), [(1, 6.10), (5, 6.29)])
+def test_a_path_through_the_shoulders_gimbal_lock_at_a_frame_is_followed(
+    arms: dict, seed: int, before: float
+) -> None:
+    # Human-left's q2 moves linearly through π/2 and lands on it exactly at frame 100: there the
+    # closed form's split is arbitrary, and the route took steps of `before` times the
+    # generating path's largest (c45f53f); through the free split it follows the path.
+    arm = arms["human-left"]
+    q = _path(arm, seed, 200).q.copy()
+    q[:, 1] = math.pi / 2 + (np.arange(200) - 100) * 0.004
+    res = track(arm, arm.fk(q), q0=q[0])
+    assert (res.status == "ok").all() and res.joint_step.max() <= 0.1
+    assert res.max_step <= GOAL_RATIO * np.abs(np.diff(q, axis=0)).max(), before
+    assert res.position_error.max() < 2e-12 and res.orientation_error.max() < 2e-12
+
+
 def test_without_q0_the_start_is_free_and_still_continuous(arms: dict) -> None:
     arm = arms["human-left"]
     path = _path(arm, 102)
