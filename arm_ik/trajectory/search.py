@@ -24,7 +24,11 @@ swivels), at most ``max_states`` of them. The successors of frame ``t + 1`` are
   fraction of a degree of swivel and a continuous path through the window lies at a swivel
   nothing else resolves. They are reached only from states within :data:`WINDOW_NEAR` of an
   alignment, and the states they reach are pruned apart (:data:`WINDOW_STATES` kept besides
-  the others), so they add candidates near a crossing and never crowd out the rest.
+  the others), so they add candidates near a crossing and never crowd out the rest;
+* **free splits** (:mod:`~arm_ik.trajectory.splits`): a sample whose spherical joint is exactly
+  aligned is also offered with that joint's free split moved towards each of the
+  :data:`SPLIT_REFS` cheapest states, and by :data:`SPREAD` from there; that frame's states are
+  pruned with sheets of :data:`FREE_SHEET_WIDTH`, so a band of splits survives.
 
 Every successor is scored by its step from its predecessor (the squared step norm plus
 ``s⁴/STEEP_STEP²`` of its L∞ norm ``s``, plus :data:`RECONFIGURE_PENALTY` per threshold of
