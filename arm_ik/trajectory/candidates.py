@@ -325,7 +325,24 @@ def _alignment_fit(
     return coef[:, :, 0], amp, top, np.broadcast_to(exists[:, None, :], top.shape)
 
 
-def singular_samples(arm: Arm, poses: NDArray[np.float64]) -> NDArray[np.float64]:
+AlignmentFit = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                     NDArray[np.bool_]]  # fmt: skip
+"""``(k, A, top, exists)`` of :func:`alignment_fit`."""
+
+
+def alignment_fit(arm: Arm, poses: NDArray[np.float64]) -> AlignmentFit:
+    """``a·R(φ) c = k + A cos(φ − φ_top)`` of the shoulder and the wrist, per elbow branch.
+
+    What :func:`singular_samples` and :func:`window_samples` are built from (computed once,
+    it may be given to both). Returns ``(k, A, top, exists)``, each shape (T, 2, 2): joint
+    (shoulder, wrist) × elbow branch.
+    """
+    return _alignment_fit(arm, poses)
+
+
+def singular_samples(
+    arm: Arm, poses: NDArray[np.float64], fit: AlignmentFit | None = None
+) -> NDArray[np.float64]:
     """Per frame, the swivels [rad] nearest the shoulder's and the wrist's singularities.
 
     For each elbow branch and each spherical joint, ``a·R(φ) c = k + C cos φ + S sin φ`` is
@@ -335,7 +352,7 @@ def singular_samples(arm: Arm, poses: NDArray[np.float64]) -> NDArray[np.float64
     Returns:
         Shape (T, 8): NaN where the elbow branch does not exist.
     """
-    _, _, top, exists = _alignment_fit(arm, poses)
+    _, _, top, exists = _alignment_fit(arm, poses) if fit is None else fit
     out = []
     for j in range(2):
         out += [np.where(exists[:, j], wrap(top[:, j]), np.nan),
@@ -343,7 +360,9 @@ def singular_samples(arm: Arm, poses: NDArray[np.float64]) -> NDArray[np.float64
     return np.concatenate(out, axis=1)
 
 
-def window_samples(arm: Arm, poses: NDArray[np.float64]) -> NDArray[np.float64]:
+def window_samples(
+    arm: Arm, poses: NDArray[np.float64], fit: AlignmentFit | None = None
+) -> NDArray[np.float64]:
     """Swivels [rad] spread geometrically around the singular swivels of sharp windows, (T, J).
 
     Near an aligned configuration the spherical joint's first and last angles turn by up to π
@@ -353,7 +372,7 @@ def window_samples(arm: Arm, poses: NDArray[np.float64]) -> NDArray[np.float64]:
     no fixed spacing resolves; where ``ε`` < :data:`WINDOW_ANGLE`, this gives the swivels
     ``φ_top ± w·`` :data:`WINDOW_OFFSETS`, which do. NaN-padded.
     """
-    k, amp, top, exists = _alignment_fit(arm, poses)
+    k, amp, top, exists = _alignment_fit(arm, poses) if fit is None else fit
     near = np.arccos(np.clip(k + amp, -1.0, 1.0))  # to the aligned configuration
     far = np.arccos(np.clip(amp - k, -1.0, 1.0))  # to the anti-aligned one (at the minimum)
     eps = np.stack([near, far], axis=-1)  # (T, 2, 2, 2)

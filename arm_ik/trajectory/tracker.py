@@ -50,6 +50,7 @@ from arm_ik.solve import ORIENTATION_TOLERANCE, POSITION_TOLERANCE, judge, solve
 from arm_ik.trajectory import objectives, splits
 from arm_ik.trajectory.candidates import (
     Prepared,
+    alignment_fit,
     components,
     evaluate_table,
     feasible_samples,
@@ -204,11 +205,12 @@ def track(
     extra = np.full((n, 1), np.nan)
     if prev0 is not None:
         extra[0, 0] = float(swivel_of(arm, prev0))
-    samples = np.concatenate([feasible_samples(comps, spacing), singular_samples(arm, targets),
-                              extra], axis=1)  # fmt: skip
+    fit = alignment_fit(arm, targets)  # for the singular and the window samples
+    samples = np.concatenate([feasible_samples(comps, spacing),
+                              singular_samples(arm, targets, fit), extra], axis=1)  # fmt: skip
     real = np.isfinite(samples)
     sol = all_solutions(arm, targets, np.where(real, samples, 0.0))
-    windows = window_samples(arm, targets)  # few frames: evaluated without padding
+    windows = window_samples(arm, targets, fit)  # few frames: evaluated without padding
     q_win, valid_win = evaluate_table(arm, targets, windows)
     samples = np.concatenate([windows, samples], axis=1)
     q_samples = np.concatenate([q_win, sol.q], axis=1)
