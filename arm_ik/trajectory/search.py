@@ -73,8 +73,8 @@ least-motion split, which can drift into a joint limit."""
 SPLIT_REFS = 8
 """States of the frame before (the cheapest) towards which each free sample's split is moved
 (:mod:`~arm_ik.trajectory.splits`). On 30 paths per case that keep a joint exactly aligned,
-4 lost one more path than 8 (the paper arm with both joints aligned); all 44 states lost the
-same one, at up to 2.4x the time (``docs/trajectories.md``)."""
+4 lost one more path than 8 (the paper arm with both joints aligned); all 44 states still lost
+8's one (checked on seeds 0–9, 16 and 24), at up to 2.4x the time (``docs/trajectories.md``)."""
 MAX_STATES = 40
 """States kept per frame (the cheapest bins). 16 lost four paper paths of
 ``scripts/bench_track.py`` to pruning and 32 one (``docs/trajectories.md``): a wide band of one

@@ -30,6 +30,7 @@ from arm_ik.analytic import srs_geometry
 from arm_ik.analytic.limits import SPLIT_BUDGET, wrap_joint
 from arm_ik.model import Arm
 from arm_ik.numeric import TWO_PI, wrap
+from arm_ik.trajectory.banded import bounded_step
 from arm_ik.trajectory.candidates import alignment
 
 FREE_KAPPA = 1e-10
@@ -165,8 +166,6 @@ def smooth(
     :data:`~arm_ik.trajectory.search.SPREAD`); this makes them continuous. The other frames,
     and joints that are not free, stay as they are.
     """
-    from arm_ik.trajectory.banded import bounded_step
-
     geom = srs_geometry(arm)
     n = q.shape[0]
     out = np.array(q, dtype=np.float64)
@@ -179,9 +178,8 @@ def smooth(
             continue
         u = np.zeros((n, 7))  # ∂q_t/∂λ_t
         u[on, first], u[on, last] = 1.0, -sigma[on]
-        w = weights
         d = np.diff(out, axis=0) * counted[:, None]
-        uw = u * w
+        uw = u * weights
         diag = np.zeros(n)
         diag[1:] += (uw[1:] * u[1:]).sum(axis=1) * counted
         diag[:-1] += (uw[:-1] * u[:-1]).sum(axis=1) * counted
