@@ -21,6 +21,7 @@ from arm_ik.analytic import all_solutions, srs_geometry, swivel_of
 from arm_ik.catalog import human_urdf_path
 from arm_ik.cli import main
 from arm_ik.exceptions import ArmIKError, InvalidInputError, InvalidPoseError
+from arm_ik.numeric import wrap
 from arm_ik.trajectory import (
     STATUS_RECONFIGURE,
     circle,
@@ -34,6 +35,7 @@ from arm_ik.trajectory.candidates import (
     alignment,
     components,
     singular_samples,
+    singular_windows,
     window_samples,
 )
 from arm_ik.trajectory.objectives import HEAD_IN_CLAVICLE, context, elbow_points, kim_criterion
@@ -359,6 +361,48 @@ def test_a_path_that_keeps_a_joint_aligned_is_followed_continuously(
     rows = np.arange(len(res))
     apart = np.abs(closed.q[rows, res.branch] - res.q).max(axis=1) > 1e-6
     assert on.sum() > 150 and apart.sum() > 100, (on.sum(), apart.sum())
+
+
+def test_a_narrow_singular_window_is_measured_at_its_singular_swivel(arms: dict) -> None:
+    # The paper arm's wrist held 1e-9 rad from straight: its window is ~1e-9 rad of swivel
+    # wide. From the fitted sinusoid's peak (arccos of 1 − 5e-19) its width came out 0 or
+    # ~2e-8 rad at random, and the window samples missed the path's swivels.
+    from arm_ik.trajectory.search import CARRY
+
+    arm = arms["paper"]
+    q = _path(arm, 1, 200).q.copy()
+    q[:, 5] = 1e-9
+    win = singular_windows(arm, arm.fk(q))
+    width = np.where(win.sharp[:, 1, :, 0], win.width[:, 1, :, 0], np.inf)  # wrist, aligned
+    e = np.argmin(width, axis=1)
+    rows = np.arange(200)
+    assert (width[rows, e] > 0).all() and (width[rows, e] <= 2e-9).all()
+    # The path's own swivel lies inside the window, where the search carries its states.
+    offset = wrap(np.array([swivel_of(arm, c) for c in q]) - win.centre[rows, 1, e, 0])
+    assert (np.abs(offset) <= CARRY * width[rows, e]).all()
+
+
+@pytest.mark.parametrize(
+    ("name", "joint", "value", "seed", "before"),
+    [("paper", 5, 1e-9, 1, "a 0.862 rad reconfiguration at frame 1"),
+     ("paper", 5, 1e-7, 1, "a 0.287 rad reconfiguration at frame 6"),
+     ("human-left", 1, math.pi / 2 - 1e-7, 3, "reconfigurations at frames 64 and 72, 5.67x")],
+)  # fmt: skip
+def test_a_path_that_keeps_a_joint_nearly_aligned_is_followed_continuously(
+    arms: dict, name: str, joint: int, value: float, seed: int, before: str
+) -> None:
+    # The paper arm's wrist held 1e-9 or 1e-7 rad from straight, the human arm's shoulder as
+    # close to its gimbal lock: every frame lies inside a singular window about that narrow,
+    # where the joint's first and last angles turn by up to π within it, and the hand moves
+    # the window by ~0.02 rad of swivel per frame. On 5fc589d: ``before``.
+    arm = arms[name]
+    q = _path(arm, seed, 200).q.copy()
+    q[:, joint] = value
+    res = track(arm, arm.fk(q), q0=q[0])
+    assert (res.status == "ok").all() and res.reconfigurations.size == 0, before
+    assert res.max_step <= GOAL_RATIO * np.abs(np.diff(q, axis=0)).max(), before
+    assert res.position_error.max() < 2e-12 and res.orientation_error.max() < 2e-12
+    assert arm.within_limits(res.q).all()
 
 
 @pytest.mark.parametrize(("seed", "before"), [(1, 6.10), (5, 6.29)])

@@ -160,8 +160,8 @@ def test_a_held_step_across_a_wrap_gets_a_move_on_the_wrapped_residual() -> None
         c.joints, c.limits, prepared.data, 1, np.array([True, False]), np.array([phi0]),
         q0[None].copy(), np.zeros(1), none, np.zeros((0, 7)), np.zeros(0, dtype=np.int64),
         np.zeros(0, dtype=bool), np.ones(1, dtype=bool), np.ones(7), False, 0.25,
-        search.STEEP_STEP, search.RECONFIGURE_PENALTY, fd, search.MAX_TURN,
-        np.array(search.SPREAD), search.CONTINUED_BRANCHES,
+        search.STEEP_STEP, search.RECONFIGURE_PENALTY, np.full(1, fd), search.MAX_TURN,
+        np.array([search.SPREAD]), search.CONTINUED_BRANCHES,
     )  # fmt: skip
     phi, q = out[0], out[2]
     at = np.flatnonzero(np.abs(phi - move) < 1e-12)

@@ -20,12 +20,15 @@ exact-solver API (:func:`arm_ik.analytic.swivel_partition`, :func:`arm_ik.analyt
   alignment, swivels spread geometrically across that singular window (from 1/8 to 16 times
   its width on both sides): there the joint's first and last angles turn by up to π within a
   fraction of a degree of swivel, and a continuous path through the window lies at a swivel
-  that neither the even samples nor the singular swivel itself resolves.
+  that neither the even samples nor the singular swivel itself resolves. Their widths
+  (:func:`singular_windows`) come from :func:`alignment_angle` where the fit cannot resolve them,
+  and :func:`swivel_scale` shrinks the tracker's swivel lengths inside a narrow one.
 """
 
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 from types import ModuleType
 
@@ -306,6 +309,81 @@ def alignment(arm: Arm, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], ND
     return out[0], out[1]
 
 
+def _alignment_terms(arm: Arm) -> NDArray[np.float64]:
+    """Per spherical joint, ``a·R c`` and ``a × R c`` as ``X cos t + Y sin t + Z (1 − cos t)``.
+
+    Shape (2, 3, 4): joint (shoulder, wrist) × term (X, Y, Z) × (dot, cross x, y, z), with ``t``
+    the joint's middle angle (Rodrigues, as in :func:`alignment`). Cached on the arm.
+    """
+    cached = _TERMS.get(arm)
+    if cached is not None:
+        return cached
+    axes = srs_geometry(arm).axes
+    out = np.empty((2, 3, 4))
+    for n, (i, j, k) in enumerate(((0, 1, 2), (4, 5, 6))):
+        a, b, c = axes[i], axes[j], axes[k]
+        for m, v in enumerate((c, np.cross(b, c), b * float(b @ c))):
+            out[n, m, 0], out[n, m, 1:] = float(a @ v), np.cross(a, v)
+    _TERMS[arm] = out
+    return out
+
+
+_TERMS: weakref.WeakKeyDictionary[Arm, NDArray[np.float64]] = weakref.WeakKeyDictionary()
+
+
+def alignment_angle(arm: Arm, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+    """The angles [rad] of the shoulder's and the wrist's ``R c`` from ``±a``, at ``q`` (..., 7).
+
+    ``(near_s, far_s, near_w, far_w)``: from ``a`` (the aligned configuration) and from ``−a``
+    (the anti-aligned one), ``atan2(|a × R c|, ±a·R c)``, exact to round-off at any angle, where
+    ``arccos`` of :func:`alignment` loses everything below ~1e-8 rad (``cos`` of it is 1).
+    """
+    terms = _alignment_terms(arm)
+    out = []
+    for n, j in enumerate((1, 5)):
+        cos, sin = np.cos(q[..., j]), np.sin(q[..., j])
+        v = np.multiply.outer(cos, terms[n, 0]) + np.multiply.outer(sin, terms[n, 1])
+        v += np.multiply.outer(1.0 - cos, terms[n, 2])
+        across = np.sqrt((v[..., 1:] ** 2).sum(axis=-1))
+        out += [np.arctan2(across, v[..., 0]), np.arctan2(across, -v[..., 0])]
+    return tuple(out)
+
+
+WINDOW_SCALE = 1e-3
+"""Alignment angle [rad] below which a frame's swivel lengths shrink with it
+(:func:`swivel_scale`)."""
+MIN_SCALE = 1e-6
+"""Smallest :func:`swivel_scale`: a difference step of 1e-6 rad times it stays ~10³ units in
+the last place of a swivel."""
+SHARP_REFIT = 1e-5
+"""Closest distances to alignment [rad] below which :func:`window_samples` measures them at the
+singular swivel itself (:func:`alignment_angle`) instead of from the fitted sinusoid's peak."""
+
+
+def closest_alignment(arm: Arm, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Per configuration (..., 7), how near [rad] its shoulder or wrist is to alignment.
+
+    The least of :func:`alignment_angle`'s four angles (either joint, aligned or anti-aligned).
+    """
+    return np.asarray(np.min(np.stack(alignment_angle(arm, q)), axis=0))
+
+
+def swivel_scale(theta: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The factor, in (0, 1], of the tracker's swivel lengths ``theta`` [rad] from alignment.
+
+    ``theta``: :func:`closest_alignment` of the configurations.
+
+    Within ``θ`` of a spherical joint's alignment the joint's first and last angles turn by up
+    to π over a swivel window of width ~θ (``docs/analytic.md`` §4): a path that stays near
+    alignment (a wrist held at 1e-9 rad from straight) lies inside such a window, which fixed
+    difference steps (1e-6 rad) and pattern-search radii straddle. Below :data:`WINDOW_SCALE`
+    they shrink in proportion, ``θ / WINDOW_SCALE``, down to :data:`MIN_SCALE`; elsewhere the
+    factor is 1 and nothing changes. The search's Gauss–Newton moves and the refinement's
+    polish and pattern search use it.
+    """
+    return np.asarray(np.clip(theta / WINDOW_SCALE, MIN_SCALE, 1.0))
+
+
 def _alignment_fit(
     arm: Arm, poses: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
@@ -360,8 +438,45 @@ def singular_samples(
     return np.concatenate(out, axis=1)
 
 
-def window_samples(
+@dataclass(frozen=True)
+class Windows:
+    """The singular swivel windows of a path, per frame × joint × elbow × (aligned, anti-aligned).
+
+    Attributes:
+        centre: the singular swivel [rad], shape (T, 2, 2, 2).
+        width: the window's width ``w = ε/√A`` [rad] (:func:`window_samples`).
+        sharp: where the joint comes within :data:`WINDOW_ANGLE` of that alignment.
+    """
+
+    centre: NDArray[np.float64]
+    width: NDArray[np.float64]
+    sharp: NDArray[np.bool_]
+
+
+def singular_windows(
     arm: Arm, poses: NDArray[np.float64], fit: AlignmentFit | None = None
+) -> Windows:
+    """The singular swivel windows of ``poses`` (T, 4, 4) (see :func:`window_samples`).
+
+    A closest distance ``ε`` below :data:`SHARP_REFIT` is measured at the singular swivel
+    itself (:func:`alignment_angle`): ``arccos`` of the fitted peak is 0 or ~1e-8 rad at random
+    there.
+    """
+    k, amp, top, exists = _alignment_fit(arm, poses) if fit is None else fit
+    near = np.arccos(np.clip(k + amp, -1.0, 1.0))  # to the aligned configuration
+    far = np.arccos(np.clip(amp - k, -1.0, 1.0))  # to the anti-aligned one (at the minimum)
+    eps = np.stack([near, far], axis=-1)  # (T, 2, 2, 2)
+    centre = np.stack([top, top + math.pi], axis=-1)
+    _refit(arm, poses, centre, eps, exists)
+    width = np.minimum(eps / np.sqrt(np.maximum(amp, 1e-12))[..., None], WINDOW_MAX)
+    return Windows(centre, width, np.asarray(exists[..., None] & (eps < WINDOW_ANGLE)))
+
+
+def window_samples(
+    arm: Arm,
+    poses: NDArray[np.float64],
+    fit: AlignmentFit | None = None,
+    found: Windows | None = None,
 ) -> NDArray[np.float64]:
     """Swivels [rad] spread geometrically around the singular swivels of sharp windows, (T, J).
 
@@ -372,14 +487,30 @@ def window_samples(
     no fixed spacing resolves; where ``ε`` < :data:`WINDOW_ANGLE`, this gives the swivels
     ``φ_top ± w·`` :data:`WINDOW_OFFSETS`, which do. NaN-padded.
     """
-    k, amp, top, exists = _alignment_fit(arm, poses) if fit is None else fit
-    near = np.arccos(np.clip(k + amp, -1.0, 1.0))  # to the aligned configuration
-    far = np.arccos(np.clip(amp - k, -1.0, 1.0))  # to the anti-aligned one (at the minimum)
-    eps = np.stack([near, far], axis=-1)  # (T, 2, 2, 2)
-    centre = np.stack([top, top + math.pi], axis=-1)
-    width = np.minimum(eps / np.sqrt(np.maximum(amp, 1e-12))[..., None], WINDOW_MAX)
-    sharp = np.asarray(exists[..., None] & (eps < WINDOW_ANGLE))
-    t_idx = np.nonzero(sharp)[0]
+    w = singular_windows(arm, poses, fit) if found is None else found
+    t_idx = np.nonzero(w.sharp)[0]
     offs = np.concatenate([-np.asarray(WINDOW_OFFSETS), np.asarray(WINDOW_OFFSETS)])
-    phi = centre[sharp][:, None] + width[sharp][:, None] * offs
+    phi = w.centre[w.sharp][:, None] + w.width[w.sharp][:, None] * offs
     return _pad_rows(np.repeat(t_idx, offs.size), phi.ravel(), poses.shape[0])
+
+
+def _refit(
+    arm: Arm,
+    poses: NDArray[np.float64],
+    centre: NDArray[np.float64],
+    eps: NDArray[np.float64],
+    exists: NDArray[np.bool_],
+) -> None:
+    """``eps`` (T, 2, 2, 2) below :data:`SHARP_REFIT` measured at the singular swivels, in place.
+
+    The sinusoid's peak ``k + A`` is 1 to round-off there, and ``arccos`` of it 0 or ~1e-8 rad
+    at random: a window a path follows at 1e-9 rad from alignment was given no width.
+    """
+    t, j, e, s = np.nonzero(exists[..., None] & (eps < SHARP_REFIT))
+    if t.size == 0:
+        return
+    q, ok, _ = evaluate(arm, poses[t], centre[t, j, e, s][:, None])
+    rows = np.arange(t.size)
+    angles = alignment_angle(arm, q[rows, 0, 4 * e])  # R_s and R_w do not depend on s, w
+    measured = np.stack(angles, axis=-1)[rows, 2 * j + s]
+    eps[t, j, e, s] = np.where(ok[rows, 0, 4 * e], measured, eps[t, j, e, s])

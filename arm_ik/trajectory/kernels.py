@@ -203,20 +203,21 @@ def _wrapped_move(
 @_jit
 def _newton(
     jt: np.ndarray, lim: np.ndarray, ws: tuple, live: bool, elbows: np.ndarray,
-    phi: np.ndarray, target: np.ndarray, k_best: int, fd_step: float, max_turn: float,
+    phi: np.ndarray, target: np.ndarray, k_best: int, fd_step: np.ndarray, max_turn: float,
     wrapped: bool,
 ) -> tuple:  # fmt: skip
     """The 8 branches at swivels ``phi`` (M,) and Gauss–Newton moves towards ``target`` (M, 7).
 
-    Returns ``(q (M, 8, 7), valid (M, 8), moved (P,), row (P,))``: for each swivel, the moves
-    of its ``k_best`` branches of least predicted joint change and, with ``wrapped``, the move
-    across a joint's ±π wrap where there is one (:func:`_wrapped_move`).
+    ``fd_step`` (M,) is each swivel's forward-difference step. Returns ``(q (M, 8, 7),
+    valid (M, 8), moved (P,), row (P,))``: for each swivel, the moves of its ``k_best``
+    branches of least predicted joint change and, with ``wrapped``, the move across a joint's
+    ±π wrap where there is one (:func:`_wrapped_move`).
     """
     m = phi.size
     sw = np.empty(2 * m)
     for i in range(m):
         sw[i] = phi[i]
-        sw[m + i] = phi[i] + fd_step
+        sw[m + i] = phi[i] + fd_step[i]
     q, exists, valid = one_pose(jt, lim, ws, live, sw, elbows)
     moved = np.empty(m * (k_best + 1 if wrapped else k_best))
     row = np.empty(moved.size, dtype=np.int64)
@@ -230,7 +231,7 @@ def _newton(
             gg = 0.0
             gr = 0.0
             for j in range(7):
-                g[j] = (q[m + i, b, j] - q[i, b, j]) / fd_step
+                g[j] = (q[m + i, b, j] - q[i, b, j]) / fd_step[i]
                 r[j] = q[i, b, j] - target[i, j]
                 gg += g[j] * g[j]
                 gr += g[j] * r[j]
@@ -250,7 +251,7 @@ def _newton(
                 row[p] = i
                 p += 1
         if wrapped:
-            d = _wrapped_move(q[i], q[m + i], exists[i], target[i], fd_step, max_turn)
+            d = _wrapped_move(q[i], q[m + i], exists[i], target[i], fd_step[i], max_turn)
             if d == d:  # not NaN
                 moved[p] = phi[i] + d
                 row[p] = i
@@ -265,15 +266,16 @@ def successors(
     sample_phi: np.ndarray, sample_q: np.ndarray, sample_branch: np.ndarray,
     in_window: np.ndarray, near: np.ndarray,
     w: np.ndarray, weighted: bool, threshold: float, steep: float, penalty: float,
-    fd_step: float, max_turn: float, spread: np.ndarray, continued: int,
+    fd_step: np.ndarray, max_turn: float, spread: np.ndarray, continued: int,
 ) -> tuple:  # fmt: skip
     """Every candidate state of frame ``t`` from the states ``(phi, q, cost)`` of frame ``t − 1``.
 
     Continuations (held swivels; one Gauss–Newton move for the ``continued`` best branches and
     one across a joint's ±π wrap where the nearest branch lies across one; a second move from
-    each, spread by ``spread``), then the frame's samples ``(sample_phi,
+    each, spread by its state's offsets ``spread`` (S, K)), then the frame's samples ``(sample_phi,
     sample_q, sample_branch)``, each from the state that makes it cheapest (window samples,
-    ``in_window``, only from states ``near`` an alignment).
+    ``in_window``, only from states ``near`` an alignment). ``fd_step`` (S,) is each state's
+    forward-difference step (its moves' too).
 
     Returns:
         ``(phi, branch, q, cost, back, from_window, swivels)``: the candidates (``phi`` not
@@ -286,16 +288,18 @@ def successors(
     held_q, held_valid, moved, row = _newton(jt, lim, ws, live, elbows, phi, q, continued,
                                              fd_step, max_turn, True)  # fmt: skip
     target = np.empty((moved.size, 7))
+    fd_moved = np.empty(moved.size)
     for p in range(moved.size):
         target[p] = q[row[p]]
+        fd_moved[p] = fd_step[row[p]]
     moved_q, moved_valid, moved2, row2 = _newton(jt, lim, ws, live, elbows, moved, target, 1,
-                                                 fd_step, max_turn, False)  # fmt: skip
+                                                 fd_moved, max_turn, False)  # fmt: skip
     n2 = moved2.size
-    n_spread = 1 + spread.size
+    n_spread = 1 + spread.shape[1]
     last_phi = np.empty(n2 * n_spread)
     for s in range(n_spread):
-        off = 0.0 if s == 0 else spread[s - 1]
         for p in range(n2):
+            off = 0.0 if s == 0 else spread[row[row2[p]], s - 1]
             last_phi[s * n2 + p] = moved2[p] + off
     last_q, _, last_valid = one_pose(jt, lim, ws, live, last_phi, elbows)
 

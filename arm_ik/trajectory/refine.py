@@ -30,6 +30,11 @@ round-off:
   neighbours), over every valid branch, with radius halving from 0.2 rad to 1e-9 rad; a
   candidate must keep both its steps within their caps.
 
+Within 1e-3 rad of a spherical joint's alignment both scale their swivel lengths (difference
+steps, radii, the polish's stopping move) with the distance to it
+(:func:`~arm_ik.trajectory.candidates.swivel_scale`): a path that stays nearly aligned lies in
+a singular window narrower than the fixed lengths.
+
 Frames whose configuration is split unlike the closed form at its swivel (a spherical joint
 exactly aligned, :mod:`~arm_ik.trajectory.splits`; a pinned ``q0`` at such a joint) are held by
 both: :meth:`Problem.holding` marks them, and :func:`smooth_held` then solves their free splits
@@ -47,7 +52,7 @@ from numpy.typing import NDArray
 from arm_ik.model import Arm
 from arm_ik.trajectory import splits
 from arm_ik.trajectory.banded import bounded_step as _bounded_step
-from arm_ik.trajectory.candidates import Components, Prepared
+from arm_ik.trajectory.candidates import Components, Prepared, closest_alignment, swivel_scale
 from arm_ik.trajectory.search import MAX_TURN, Route, Scorer
 
 POLISH_ITERATIONS = 30
@@ -77,7 +82,8 @@ CONVERGED = 1e-8
 a wrap creeps towards it by ever smaller moves), or when no trial move this large lowers the
 cost."""
 LOCAL_RADIUS = (0.2, 1e-9)
-"""First and last radius [rad] of the pattern search of :func:`local`."""
+"""First and last radius [rad] of the pattern search of :func:`local` (times the frame's
+:func:`~arm_ik.trajectory.candidates.swivel_scale`)."""
 LOCAL_FACTOR = 2.0
 """A step is refined by :func:`local` when it exceeds this many times the median step."""
 LOCAL_SPREAD = 3
@@ -247,19 +253,22 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
     mu = 1.0  # short first steps: the route's own basin (Newton from 1e-3 left it)
     # Where each frame's branch wraps at ±π, as far as the moves found it (absolute swivels).
     wall_lo, wall_hi, wall_b = np.full(n, -np.inf), np.full(n, np.inf), b.copy()
+    # Lengths shrink inside a singular window (as near alignment as the route is at the start).
+    unit = swivel_scale(closest_alignment(p.arm, q))
+    h = CURVE_STEP * unit
     for it in range(iterations):
         moved_b = b != wall_b  # a relabelled frame's walls are another branch's
         wall_lo[moved_b], wall_hi[moved_b], wall_b = -np.inf, np.inf, b.copy()
-        q, q_m, q_p, span, g, curve, wraps_m, wraps_p = _around(p, phi, b, q, lo, hi,
+        q, q_m, q_p, span, g, curve, wraps_m, wraps_p = _around(p, phi, b, q, lo, hi, h,
                                                                  first=it == 0)  # fmt: skip
-        # A joint wraps within CURVE_STEP of the frame: a wall on that side, where the slope
-        # from the other side reaches ±π (at most CURVE_STEP away).
+        # A joint wraps within h of the frame: a wall on that side, where the slope from the
+        # other side reaches ±π (at most h away).
         ones = np.ones(n)
-        near_lo = phi - np.minimum(_to_wrap(q, g, -ones), CURVE_STEP)
-        near_hi = phi + np.minimum(_to_wrap(q, g, ones), CURVE_STEP)
+        near_lo = phi - np.minimum(_to_wrap(q, g, -ones), h)
+        near_hi = phi + np.minimum(_to_wrap(q, g, ones), h)
         wall_lo = np.where(wraps_m, np.maximum(wall_lo, near_lo), wall_lo)
         wall_hi = np.where(wraps_p, np.minimum(wall_hi, near_hi), wall_hi)
-        res, h = p.residual(b, phi, q), CURVE_STEP
+        res = p.residual(b, phi, q)
         dres = (p.residual(b, phi + h, q_p) - p.residual(b, phi - h, q_m)) / span
         e = np.diff(q, axis=0)
         wg = wts * g
@@ -314,13 +323,13 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
             if cost_n < cost and _within(p, q_n, caps):
                 improved = True
                 break
-            if np.abs(phi_n - phi).max() <= CONVERGED:  # no move left that lowers the cost
+            if (np.abs(phi_n - phi) / unit).max() <= CONVERGED:  # no move left that lowers the cost
                 break
             mu *= 10.0
         if not improved:
             break
         gain = (cost - cost_n) / max(cost, 1e-300)
-        step_size = float(np.abs(phi_n - phi).max())
+        step_size = float((np.abs(phi_n - phi) / unit).max())
         phi, q, cost, mu = phi_n, q_n, cost_n, max(mu / 10.0, 1e-9)
         b, q, cost = _relabel(p, phi, b, q, q_all, valid, mask, caps, cost)
         lo, hi = _boxes(p, b, phi)
@@ -331,13 +340,14 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
 
 def _around(
     p: Problem, phi: NDArray[np.float64], b: NDArray[np.int64], q: NDArray[np.float64],
-    lo: NDArray[np.float64], hi: NDArray[np.float64], *, first: bool,
+    lo: NDArray[np.float64], hi: NDArray[np.float64], h: NDArray[np.float64], *, first: bool,
 ) -> tuple[NDArray[np.float64], ...]:  # fmt: skip
     """The route's branches around ``phi`` and where a joint wraps within the difference step.
 
     Returns ``(q, q_minus, q_plus, span, slope, curvature, wraps_minus, wraps_plus)``.
 
-    ``q_minus`` and ``q_plus`` are at ``phi`` ∓ :data:`CURVE_STEP` and ``span`` is the swivel
+    ``q_minus`` and ``q_plus`` are at ``phi`` ∓ ``h`` (per frame, :data:`CURVE_STEP` times
+    :func:`~arm_ik.trajectory.candidates.swivel_scale`) and ``span`` is the swivel
     between them (``2h``; ``h`` where one side is ``q`` itself, the branch not existing there,
     the side beyond the frame's piece, where its label may swap at a singularity, or a joint
     wrapping at ±π between ``q`` and that side, ``wraps_minus``/``wraps_plus``; 1 with neither,
@@ -350,7 +360,7 @@ def _around(
     2π: slopes of ~6e6 rad/rad, which made the polish's model predict decreases that raised the
     cost, and it crept to its iteration limit.
     """
-    h, rows = CURVE_STEP, np.arange(phi.size)
+    rows = np.arange(phi.size)
     if first:
         q_fd, _, _ = p.branches(rows, np.stack([phi, phi - h, phi + h], axis=1), b)
         q, q_m, q_p = q_fd[rows, 0, b], q_fd[rows, 1, b], q_fd[rows, 2, b]
@@ -365,7 +375,7 @@ def _around(
     both = has_m & has_p
     span = np.where(both, 2.0 * h, np.where(has_m | has_p, h, 1.0))
     q_m, q_p = np.where(has_m[:, None], q_m, q), np.where(has_p[:, None], q_p, q)
-    curve = np.where(both[:, None], (q_p - 2.0 * q + q_m) / h**2, 0.0)
+    curve = np.where(both[:, None], (q_p - 2.0 * q + q_m) / h[:, None] ** 2, 0.0)
     return q, q_m, q_p, span, (q_p - q_m) / span[:, None], curve, wraps_m, wraps_p
 
 
@@ -482,6 +492,7 @@ def local(p: Problem, route: Route) -> Route:
     caps, cap_first = _caps(p, q)
     cap_prev, cap_next = np.concatenate([[cap_first], caps]), np.concatenate([caps, [np.inf]])
     offsets = np.array([-1.0, -0.5, 0.5, 1.0])
+    unit = swivel_scale(closest_alignment(p.arm, q))  # lengths shrink inside a singular window
     wts = p.joint_weights
     radius = LOCAL_RADIUS[0]
     while radius >= LOCAL_RADIUS[1]:
@@ -489,7 +500,7 @@ def local(p: Problem, route: Route) -> Route:
             f = frames[frames % 2 == parity]
             if f.size == 0:
                 continue
-            cand = phi[f, None] + radius * offsets
+            cand = phi[f, None] + radius * unit[f, None] * offsets
             sol_q, _, sol_valid = p.branches(f, cand, b[f])
             prev = np.where((f > 0)[:, None], q[np.maximum(f - 1, 0)],
                             q[f] if p.q_prev is None else p.q_prev)  # fmt: skip

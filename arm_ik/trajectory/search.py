@@ -25,6 +25,12 @@ swivels), at most ``max_states`` of them. The successors of frame ``t + 1`` are
   nothing else resolves. They are reached only from states within :data:`WINDOW_NEAR` of an
   alignment, and the states they reach are pruned apart (:data:`WINDOW_STATES` kept besides
   the others), so they add candidates near a crossing and never crowd out the rest;
+* **carried states** (:func:`_carry`): a state inside a singular window narrower than
+  :data:`CARRY_WIDTH` continues from the same place in that window at the next frame, not from
+  its swivel (the hand moves such a window by 10⁴ widths or more per frame), its spread scaled
+  to turn the split by :data:`SPREAD`; and within 1e-3 rad of alignment the moves' difference
+  steps shrink (:func:`~arm_ik.trajectory.candidates.swivel_scale`). A path that keeps a joint
+  nearly aligned lies in such a window the whole way;
 * **free splits** (:mod:`~arm_ik.trajectory.splits`): a sample whose spherical joint is exactly
   aligned is also offered with that joint's free split moved towards each of the
   :data:`SPLIT_REFS` cheapest states, and by :data:`SPREAD` from there; that frame's states are
@@ -57,7 +63,14 @@ from arm_ik.analytic import compiled
 from arm_ik.model import Arm
 from arm_ik.numeric import TWO_PI, wrap
 from arm_ik.trajectory import objectives, splits
-from arm_ik.trajectory.candidates import Prepared, alignment, kernels, usable_elbows
+from arm_ik.trajectory.candidates import (
+    Prepared,
+    Windows,
+    closest_alignment,
+    kernels,
+    swivel_scale,
+    usable_elbows,
+)
 from arm_ik.trajectory.objectives import Context
 
 BIN_WIDTH = math.radians(3.0)
@@ -87,7 +100,8 @@ WINDOW_NEAR = math.radians(10.0)
 """Window samples are reached only from states whose shoulder or wrist is this close [rad] to
 alignment (a path crosses a window only from near it)."""
 FD_STEP = 1e-6
-"""Forward-difference step [rad] of ``∂q/∂φ``."""
+"""Forward-difference step [rad] of ``∂q/∂φ`` (times
+:func:`~arm_ik.trajectory.candidates.swivel_scale` within a singular window)."""
 MAX_TURN = 0.3
 """Largest swivel change [rad] of one continuation step."""
 SPREAD = (-0.05, 0.05)
@@ -105,6 +119,12 @@ more than any continuous route, and a larger jump more than a smaller one. (A co
 instead, whatever its size, made a threshold below the path's own steps gather the motion into
 a few large jumps to save the count: human-left seed 7, whose steps are 0.016 rad, at
 ``max_joint_step=0.01`` took a 0.51 rad step.)"""
+CARRY_WIDTH = 1e-3
+"""Widest window [rad] :func:`_carry` carries states in (the hand moves a window by ~0.02 rad
+of swivel per frame: a wider one keeps its states by holding their swivels)."""
+CARRY = 32.0
+"""Window widths from its singular swivel within which :func:`_carry` carries a state (twice
+the farthest window sample, :data:`~arm_ik.trajectory.candidates.WINDOW_OFFSETS`)."""
 N_BINS = math.ceil(TWO_PI / BIN_WIDTH)
 """Swivel bins around the circle."""
 N_SHEETS = math.ceil(2.0 * TWO_PI / SHEET_WIDTH)
@@ -219,10 +239,48 @@ def _resplit(
             np.tile(np.repeat(fb, s), k)[changed.ravel()], moved[changed])  # fmt: skip
 
 
-def _near(arm: Arm, q: NDArray[np.float64]) -> NDArray[np.bool_]:
-    """Which configurations (N, 7) have the shoulder or wrist within :data:`WINDOW_NEAR`."""
-    fs, fw = alignment(arm, q)
-    return np.asarray(np.maximum(np.abs(fs), np.abs(fw)) > math.cos(WINDOW_NEAR))
+def _carry(
+    win: Windows, narrow: NDArray[np.bool_], st: States, before: int, now: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Where each state ``st`` of frame ``before`` continues from at frame ``now``: its swivel.
+
+    Or, for a state inside a singular window ``narrow`` at both frames (:func:`_narrow`),
+    ``u`` window widths from its singular swivel (``|u|`` within :data:`CARRY`), the swivel
+    ``u`` widths from that window's singular swivel at ``now`` (the nearest window's, if
+    several). Inside a window the joints turn by up to π within its width, and as the hand
+    moves the window moves by far more than that (0.024 rad of swivel per frame, against a
+    width of 1e-7 rad, on a paper path holding its wrist 1e-7 rad from straight): a held swivel
+    leaves it, and a Gauss–Newton move from there cannot land back inside. This keeps the
+    state's place in the window (its split), and the moves start from there.
+
+    Also returns the factor of each state's :data:`SPREAD`: 1, or for a carried state the
+    swivel that turns the joint's split by :data:`SPREAD` there, ``w (1 + u²)`` per radian (the
+    split is ``atan u`` across the window), at most 1.
+    """
+    phi, factor = st.phi.copy(), np.ones(st.phi.size)
+    both = narrow[before] & narrow[now]  # (2, 2, 2): joint × elbow × alignment
+    if not both.any():
+        return phi, factor
+    j, e, a = np.nonzero(both)
+    u = wrap(st.phi[:, None] - win.centre[before, j, e, a]) / win.width[before, j, e, a]
+    u = np.where((np.abs(u) <= CARRY) & (st.branch[:, None] // 4 == e), u, np.inf)  # (S, K)
+    k = np.argmin(np.abs(u), axis=1)
+    rows = np.flatnonzero(np.isfinite(u[np.arange(phi.size), k]))
+    k = k[rows]
+    u = u[rows, k]
+    width = win.width[now, j[k], e[k], a[k]]
+    phi[rows] = win.centre[now, j[k], e[k], a[k]] + u * width
+    factor[rows] = np.minimum(width * (1.0 + u**2), 1.0)
+    return phi, factor
+
+
+def _narrow(win: Windows) -> NDArray[np.bool_]:
+    """The windows :func:`_carry` carries states through: of width in (0, :data:`CARRY_WIDTH`].
+
+    (A joint aligned exactly has a window of no width: its split is free,
+    :mod:`~arm_ik.trajectory.splits`.)
+    """
+    return np.asarray(win.sharp & (win.width > 0.0) & (win.width <= CARRY_WIDTH))
 
 
 def sweep(
@@ -238,6 +296,7 @@ def sweep(
     max_states: int = MAX_STATES,
     windows: int = 0,
     free: NDArray[np.bool_] | None = None,
+    carried: Windows | None = None,
 ) -> list[States]:
     """The DP through a run of reachable frames (see the module docstring): every frame's states.
 
@@ -262,6 +321,10 @@ def sweep(
             sample is also offered split towards each state of the frame before
             (:mod:`~arm_ik.trajectory.splits`): along a hand path that keeps a joint aligned,
             the closed form's own splits jump from frame to frame.
+        carried: the path's singular windows
+            (:func:`~arm_ik.trajectory.candidates.singular_windows`), or ``None``: a state
+            inside a narrow one continues from the same place in that window at the next
+            frame (:func:`_carry`), not from its swivel.
     """
     k = kernels()
     c = compiled.arm_constants(arm)
@@ -273,6 +336,9 @@ def sweep(
     fine_bins = (BIN_WIDTH, N_BINS, FREE_SHEET_WIDTH, math.ceil(2.0 * TWO_PI / FREE_SHEET_WIDTH))
     spread = np.array(SPREAD)
     sampled = usable_elbows(valid_all)
+    # The windows narrow enough to carry states through (_carry), and the frames with one.
+    narrow = np.zeros((0, 2, 2, 2), dtype=bool) if carried is None else _narrow(carried)
+    carries = np.asarray(narrow.any(axis=(1, 2, 3)))
     n = rows.size
     history: list[States] = []
     st, count = _start(scorer, int(frames[0]), samples[0], q_all[0], valid_all[0], q_prev,
@@ -296,14 +362,23 @@ def sweep(
             sample_b = np.concatenate([sample_b, e_b])
             sample_q = np.vstack([sample_q, e_q])
             in_window = np.concatenate([in_window, np.zeros(e_phi.size, dtype=bool)])
-        # Window samples only from states near an alignment.
-        near = _near(arm, st.q) if in_window.any() else np.ones(st.phi.size, dtype=bool)
+        # Window samples only from states near an alignment, and inside a singular window
+        # difference steps shrink (only a frame with window samples has one: its joint comes
+        # within WINDOW_ANGLE of alignment).
+        near, fd = np.ones(st.phi.size, dtype=bool), np.full(st.phi.size, FD_STEP)
+        if in_window.any():
+            theta = closest_alignment(arm, st.q)
+            near, fd = theta < WINDOW_NEAR, FD_STEP * swivel_scale(theta)
         # Continuations evaluate the elbow signs of this frame's samples and of the states.
         elbows = sampled[t] | np.bincount(st.branch // 4, minlength=2).astype(bool)
+        # States inside a narrow singular window continue from their place in it (_carry).
+        held, factor = st.phi, np.ones(st.phi.size)
+        if carried is not None and carries[frames[t - 1]] and carries[frames[t]]:
+            held, factor = _carry(carried, narrow, st, int(frames[t - 1]), int(frames[t]))
         phi_n, b_n, q_n, cost_n, back_n, from_window, _ = k.successors(
-            c.joints, c.limits, prepared.data, rows[t], elbows, st.phi, st.q, st.cost,
+            c.joints, c.limits, prepared.data, rows[t], elbows, held, st.q, st.cost,
             sample_phi, np.ascontiguousarray(sample_q), sample_b,
-            in_window, near, *costs, FD_STEP, MAX_TURN, spread, CONTINUED_BRANCHES,
+            in_window, near, *costs, fd, MAX_TURN, factor[:, None] * spread, CONTINUED_BRANCHES,
         )  # fmt: skip
         cost_n = cost_n + scorer.objective(int(frames[t]), b_n, phi_n, q_n)
         phi_n = wrap(phi_n)

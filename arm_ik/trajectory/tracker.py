@@ -50,11 +50,13 @@ from arm_ik.solve import ORIENTATION_TOLERANCE, POSITION_TOLERANCE, judge, solve
 from arm_ik.trajectory import objectives, splits
 from arm_ik.trajectory.candidates import (
     Prepared,
+    Windows,
     alignment_fit,
     components,
     evaluate_table,
     feasible_samples,
     singular_samples,
+    singular_windows,
     usable_elbows,
     window_samples,
 )
@@ -210,7 +212,8 @@ def track(
                               singular_samples(arm, targets, fit), extra], axis=1)  # fmt: skip
     real = np.isfinite(samples)
     sol = all_solutions(arm, targets, np.where(real, samples, 0.0))
-    windows = window_samples(arm, targets, fit)  # few frames: evaluated without padding
+    win = singular_windows(arm, targets, fit)
+    windows = window_samples(arm, targets, fit, win)  # few frames: evaluated without padding
     q_win, valid_win = evaluate_table(arm, targets, windows)
     samples = np.concatenate([windows, samples], axis=1)
     q_samples = np.concatenate([q_win, sol.q], axis=1)
@@ -253,14 +256,14 @@ def track(
                           pinned and a == 0, pin_exact and a == 0)  # fmt: skip
         run_free = None if free_or_none is None else free_or_none[a:z]
         route = _best_route(arm, problem, samples[a:z], q_samples[a:z], valid[a:z], max_states,
-                            windows.shape[1], run_free)  # fmt: skip
+                            windows.shape[1], run_free, win)  # fmt: skip
         if threshold < RECONFIGURE_STEP and _largest_step(problem, route) > threshold:
             # The path needs steps beyond max_joint_step: the route of least motion (searched
             # at the default threshold) may exceed it less than the one that avoided it.
             loose = replace(problem, scorer=Scorer(arm, ctx, float(weight),
                                                    StepCost(wts, RECONFIGURE_STEP)))  # fmt: skip
             other = _best_route(arm, loose, samples[a:z], q_samples[a:z], valid[a:z],
-                                max_states, windows.shape[1], run_free)  # fmt: skip
+                                max_states, windows.shape[1], run_free, win)  # fmt: skip
             if _largest_step(problem, other) < _largest_step(problem, route):
                 route = other
         q[a:z], swivel[a:z], branch[a:z] = route.q, route.swivel, route.branch
@@ -306,6 +309,7 @@ def track(
 def _best_route(
     arm: Arm, p: Problem, samples: NDArray[np.float64], q_all: NDArray[np.float64],
     valid: NDArray[np.bool_], max_states: int, windows: int, free: NDArray[np.bool_] | None,
+    win: Windows,
 ) -> Route:  # fmt: skip
     """Sweep forwards and backwards, join the two at their best meeting frame, refine.
 
@@ -322,10 +326,11 @@ def _best_route(
 
     ``free`` marks the samples with an exactly aligned joint (:mod:`~arm_ik.trajectory.splits`),
     or is ``None``: the sweeps also offer them split towards each state, and the refinement
-    holds the frames whose split the search chose so.
+    holds the frames whose split the search chose so. ``win``: the path's singular windows,
+    whose narrow ones every sweep carries its states through.
     """
     forward = sweep(arm, p.prepared, samples, q_all, valid, p.scorer, p.frames, p.q_prev,
-                    max_states=max_states, windows=windows, free=free)  # fmt: skip
+                    max_states=max_states, windows=windows, free=free, carried=win)  # fmt: skip
 
     def refined(route: Route) -> Route:
         if free is None and not p.pin_exact:
@@ -346,7 +351,7 @@ def _best_route(
         k = int(jumps[0])  # the first jump k -> k + 1: sweep back from frame k + 1 to the start
         back = sweep(arm, p.prepared, samples[k::-1], q_all[k::-1], valid[k::-1], p.scorer,
                      p.frames[k::-1], route.q[k + 1], max_states=max_states, windows=windows,
-                     free=None if free is None else free[k::-1])  # fmt: skip
+                     free=None if free is None else free[k::-1], carried=win)  # fmt: skip
         head = meet(p.scorer, forward[: k + 1], back[::-1])
         if _route_cost(p, head, route.q[k + 1]) + 1e-12 < _route_cost(
             p, _cut(route, k + 1), route.q[k + 1]
@@ -360,7 +365,7 @@ def _best_route(
     if _steep(route).size:  # still a steep step: a backward sweep from the run's far end
         back = sweep(arm, p.prepared, samples[::-1], q_all[::-1], valid[::-1], p.scorer,
                      p.frames[::-1], None, max_states=max_states, windows=windows,
-                     free=None if free is None else free[::-1])  # fmt: skip
+                     free=None if free is None else free[::-1], carried=win)  # fmt: skip
         joined = refined(meet(p.scorer, forward, back[::-1]))
         if _route_cost(p, joined, None) + 1e-12 < _route_cost(p, route, None):
             route = joined
