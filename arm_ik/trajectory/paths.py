@@ -27,7 +27,9 @@ from arm_ik.pose import as_poses
 KINDS = ("line", "circle", "figure8")
 """The paths :func:`demo_path` draws."""
 CSV_POSITION = ("x", "y", "z")
-"""Required columns of a path file: the tip position [m] in the root frame."""
+"""Required columns of a path file: the tip position [m] in the arm's frame (the frame
+:func:`~arm_ik.trajectory.tracker.track` takes poses in: its root frame unless it has a base,
+:attr:`arm_ik.model.Arm.base`)."""
 CSV_QUATERNION = ("qx", "qy", "qz", "qw")
 """Optional columns of a path file: the tip orientation as a unit quaternion (scalar last)."""
 IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
@@ -234,8 +236,9 @@ def demo_path(arm: Arm, kind: str, n: int = 120) -> HandPath:
 def read_csv(path: str | Path, rotation: ArrayLike | None = None) -> HandPath:
     """A hand path from a CSV file with a header row.
 
-    Columns ``x, y, z`` [m] (tip position in the root frame), and ``qx, qy, qz, qw`` (unit
-    quaternion, scalar last) unless a fixed ``rotation`` is given for all frames.
+    Columns ``x, y, z`` [m] (tip position in the arm's frame, as :func:`~arm_ik.track` takes
+    poses: the root frame unless the arm has a base), and ``qx, qy, qz, qw`` (unit quaternion,
+    scalar last, in the same frame) unless a fixed ``rotation`` is given for all frames.
 
     Raises:
         ArmIKError: the file cannot be read, or lacks columns (the message names the file and
