@@ -421,6 +421,21 @@ def test_a_path_through_the_shoulders_gimbal_lock_at_a_frame_is_followed(
     assert res.position_error.max() < 2e-12 and res.orientation_error.max() < 2e-12
 
 
+@pytest.mark.parametrize("name", ["paper", "human-left"])
+def test_a_one_frame_path_is_solved_at_q0(arms: dict, name: str) -> None:
+    # One frame, pinned to q0: nothing for the refinement to move (it returns at once).
+    arm = arms[name]
+    path = _path(arm, 5, 200)
+    for i in (0, 70, 140):
+        res = track(arm, path.poses[i : i + 1], q0=path.q[i])
+        assert len(res) == 1 and res.success.all() and (res.status == "ok").all()
+        assert np.abs(res.q[0] - path.q[i]).max() < 1e-9
+        assert res.position_error[0] < 1e-12 and res.orientation_error[0] < 1e-12
+        free = track(arm, path.poses[i : i + 1])  # without q0: some exact solution
+        assert free.success.all() and free.position_error[0] < 1e-12
+        assert arm.within_limits(free.q).all()
+
+
 def test_without_q0_the_start_is_free_and_still_continuous(arms: dict) -> None:
     arm = arms["human-left"]
     path = _path(arm, 102)

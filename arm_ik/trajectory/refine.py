@@ -248,6 +248,8 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
     caps = _caps(p, q)
     wts = p.joint_weights
     lo, hi = _boxes(p, b, phi)
+    if (lo >= hi).all():  # every frame fixed (a path of one pinned frame): nothing can move
+        return route
     res = p.residual(b, phi, q)
     cost = p.total(q, res, mask)
     mu = 1.0  # short first steps: the route's own basin (Newton from 1e-3 left it)
