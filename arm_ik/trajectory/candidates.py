@@ -290,30 +290,11 @@ def _rotate(
     return np.asarray(v * c + np.cross(axis, v) * s + axis * (v @ axis)[..., None] * (1.0 - c))
 
 
-def alignment(arm: Arm, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """``a·R c`` of the shoulder and of the wrist at configurations ``q`` (..., 7).
-
-    ``R = Rot(ω_i, q_i) Rot(ω_j, q_j) Rot(ω_k, q_k)`` with the home axes of joints 1–3 (5–7);
-    the spherical joint is singular where this reaches one of its two extreme values. ``c = ω_k``
-    is fixed by its own rotation and ``a = ω_i`` by its own, so ``a·R c = ω_i·Rot(ω_j, q_j) ω_k``
-    (Rodrigues): ``cos q_j (ω_i·ω_k) + sin q_j ω_i·(ω_j × ω_k) + (1 − cos q_j)(ω_i·ω_j)(ω_j·ω_k)``.
-    """
-    axes = srs_geometry(arm).axes
-    out = []
-    for i, j, k in ((0, 1, 2), (4, 5, 6)):
-        a, b, c = axes[i], axes[j], axes[k]
-        cos, sin = np.cos(q[..., j]), np.sin(q[..., j])
-        ab_bc = float(a @ b) * float(b @ c)
-        out.append(np.asarray(cos * (float(a @ c) - ab_bc) + sin * float(a @ np.cross(b, c))
-                              + ab_bc))  # fmt: skip
-    return out[0], out[1]
-
-
 def _alignment_terms(arm: Arm) -> NDArray[np.float64]:
     """Per spherical joint, ``a·R c`` and ``a × R c`` as ``X cos t + Y sin t + Z (1 − cos t)``.
 
     Shape (2, 3, 4): joint (shoulder, wrist) × term (X, Y, Z) × (dot, cross x, y, z), with ``t``
-    the joint's middle angle (Rodrigues, as in :func:`alignment`). Cached on the arm.
+    the joint's middle angle (Rodrigues). Cached on the arm.
     """
     cached = _TERMS.get(arm)
     if cached is not None:
@@ -331,6 +312,29 @@ def _alignment_terms(arm: Arm) -> NDArray[np.float64]:
 _TERMS: weakref.WeakKeyDictionary[Arm, NDArray[np.float64]] = weakref.WeakKeyDictionary()
 
 
+def _aligned_parts(arm: Arm, q: NDArray[np.float64], joint: int) -> NDArray[np.float64]:
+    """``(a·R c, a × R c)`` of the shoulder (``joint`` 0) or the wrist (1) at ``q`` (..., 7).
+
+    Shape (..., 4), from :func:`_alignment_terms` and the joint's middle angle.
+    """
+    terms = _alignment_terms(arm)[joint]
+    cos, sin = np.cos(q[..., 4 * joint + 1]), np.sin(q[..., 4 * joint + 1])
+    v = np.multiply.outer(cos, terms[0]) + np.multiply.outer(sin, terms[1])
+    v += np.multiply.outer(1.0 - cos, terms[2])
+    return v
+
+
+def alignment(arm: Arm, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``a·R c`` of the shoulder and of the wrist at configurations ``q`` (..., 7).
+
+    ``R = Rot(ω_i, q_i) Rot(ω_j, q_j) Rot(ω_k, q_k)`` with the home axes of joints 1–3 (5–7);
+    the spherical joint is singular where this reaches one of its two extreme values. ``c = ω_k``
+    is fixed by its own rotation and ``a = ω_i`` by its own, so ``a·R c = ω_i·Rot(ω_j, q_j) ω_k``
+    (Rodrigues): ``cos q_j (ω_i·ω_k) + sin q_j ω_i·(ω_j × ω_k) + (1 − cos q_j)(ω_i·ω_j)(ω_j·ω_k)``.
+    """
+    return _aligned_parts(arm, q, 0)[..., 0], _aligned_parts(arm, q, 1)[..., 0]
+
+
 def alignment_angle(arm: Arm, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
     """The angles [rad] of the shoulder's and the wrist's ``R c`` from ``±a``, at ``q`` (..., 7).
 
@@ -338,12 +342,9 @@ def alignment_angle(arm: Arm, q: NDArray[np.float64]) -> tuple[NDArray[np.float6
     (the anti-aligned one), ``atan2(|a × R c|, ±a·R c)``, exact to round-off at any angle, where
     ``arccos`` of :func:`alignment` loses everything below ~1e-8 rad (``cos`` of it is 1).
     """
-    terms = _alignment_terms(arm)
     out = []
-    for n, j in enumerate((1, 5)):
-        cos, sin = np.cos(q[..., j]), np.sin(q[..., j])
-        v = np.multiply.outer(cos, terms[n, 0]) + np.multiply.outer(sin, terms[n, 1])
-        v += np.multiply.outer(1.0 - cos, terms[n, 2])
+    for joint in (0, 1):
+        v = _aligned_parts(arm, q, joint)
         across = np.sqrt((v[..., 1:] ** 2).sum(axis=-1))
         out += [np.arctan2(across, v[..., 0]), np.arctan2(across, -v[..., 0])]
     return tuple(out)
