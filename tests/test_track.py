@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -817,6 +818,8 @@ def test_cli_writes_table_plots_and_animation(tmp_path: Path, capsys) -> None:
     assert code == 0
     printed = capsys.readouterr().out
     assert "16 solved, 0 reconfigurations" in printed
+    # The time per frame is the tracking's; loading the compiled kernels is reported apart.
+    assert re.search(r"\d+\.\d\d ms/frame \(compiled kernels loaded first in \d+\.\d s\)", printed)
     table = pq.read_table(out / "track.parquet")
     assert table.num_rows == 16 and {"q1", "q7", "swivel", "status", "joint_step"} <= set(
         table.column_names

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -91,6 +92,11 @@ def run(args: argparse.Namespace) -> int:
     assert isinstance(arm_obj, Arm)
     arm = arm_obj
     q0 = None if args.q0 is None else arm.check_q(args.q0, "--q0")[0][0]
+    # Load (on a fresh machine, compile) the tracker's numba kernels before the timed call, so
+    # that the time per frame printed is the tracking's: a two-frame call touches every one.
+    loading = time.perf_counter()
+    track(arm, path.poses[:2])
+    loading = time.perf_counter() - loading
     result = track(arm, path.poses, q0=q0, objective=args.objective, weight=args.weight,
                    max_joint_step=args.max_joint_step)  # fmt: skip
     out = Path(args.out)
@@ -111,6 +117,7 @@ def run(args: argparse.Namespace) -> int:
     per_frame = result.solve_time / len(result) * 1e3
     print(f"{arm.name}, {path.name}, {len(result)} frames, objective {result.objective}: "
           f"{solved} solved, {result.reconfigurations.size} reconfigurations, max joint step "
-          f"{result.max_step:.4f} rad, {per_frame:.2f} ms/frame")  # fmt: skip
+          f"{result.max_step:.4f} rad, {per_frame:.2f} ms/frame (compiled kernels loaded "
+          f"first in {loading:.1f} s)")  # fmt: skip
     print(f"wrote {', '.join(f.name for f in files)} in {out}")
     return 0
