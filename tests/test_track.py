@@ -297,10 +297,24 @@ def test_a_q0_at_a_singular_joint_is_where_the_path_starts(
     assert (res.status == "ok").all() and res.reconfigurations.size == 0, why
     assert res.max_step <= GOAL_RATIO * np.abs(np.diff(q, axis=0)).max(), why
     assert res.position_error.max() < 1e-12 and res.orientation_error.max() < 1e-12
-    # A q0 that does not reach frame 0 to round-off is a start configuration, not frame 0.
+    # Frame 0 a little off q0's pose: every exact solution of it is far from q0 (a gimbal tilts
+    # towards a tiny offset by turning its split), so the route swung out and back, 0.19-0.25 rad
+    # to frame 0 and 0.17-0.21 rad to frame 1 on the paper arm (3.5-4.2x, under the threshold).
+    # A q0 the judge counts as reaching frame 0 is frame 0 itself, with its own error.
+    for offset in (1e-9, 5e-6):
+        moved = poses.copy()
+        moved[0, 0, 3] += offset
+        near = track(arm, moved, q0=q0)
+        assert np.array_equal(near.q[0], q0), (why, offset)
+        assert near.position_error[0] == pytest.approx(offset, rel=1e-3), (why, offset)
+        assert near.success.all() and near.reconfigurations.size == 0, (why, offset)
+        assert near.max_step <= GOAL_RATIO * np.abs(np.diff(q, axis=0)).max(), (why, offset)
+        assert near.position_error[1:].max() < 1e-12, (why, offset)
+    # Beyond the judge's tolerance q0 is a start configuration, not frame 0: frame 0 is exact.
     moved = poses.copy()
-    moved[:, 0, 3] += 1e-9
-    assert np.abs(track(arm, moved, q0=q0).q[0] - q0).max() > 1e-6
+    moved[0, 0, 3] += 2e-5
+    far = track(arm, moved, q0=q0)
+    assert np.abs(far.q[0] - q0).max() > 1e-6 and far.position_error[0] < 1e-12, why
 
 
 def test_a_free_split_moves_without_moving_the_hand(arms: dict) -> None:

@@ -84,6 +84,15 @@ PIN_POSE_TOLERANCE = 1e-12
 """Largest position [m] and orientation [rad] error of ``q0`` at frame 0 for which a ``q0``
 that is not the closed form at its own swivel (a singular spherical joint) is still pinned: the
 path starts at ``q0`` itself."""
+START_GAP = 1e-3
+"""Where no frame-0 candidate comes within this L∞ distance [rad] of ``q0``, a ``q0`` that reaches
+frame 0 within the judge's tolerances is frame 0 itself. Near a singular spherical joint the
+exact solutions of a pose a little off ``q0``'s lie far from it, whatever how little: from the
+paper arm's ``q0 = (0.3, 0, −0.2, 1, 0.4, 0, 0.1)`` (shoulder and wrist aligned), frame 0's
+position moved by 1e-11 m or by 1e-8 m, every closed-form solution is at least 0.218 rad away
+(the split a gimbal needs to tilt towards that offset), and the route swung out to frame 0 and
+back at frame 1 (0.193 and 0.170 rad at 1e-11 m, 3.47× the path's largest step, under the
+threshold: not marked). A regular ``q0`` off by ``δ`` has a solution about ``δ`` away."""
 SAMPLE_SPACING = math.radians(30.0)
 """Default largest spacing [rad] of the swivel samples inside a feasible piece."""
 STEP_NORMS = ("linf", "l2")
@@ -146,8 +155,9 @@ def track(
             the path starts at it exactly (its branch and swivel; at a singular spherical joint,
             where the closed form splits the joint's first and third angles its own way, ``q0``
             itself when it is within the limits and reaches frame 0 within
-            :data:`PIN_POSE_TOLERANCE`); else the step from it to frame 0 is costed and checked
-            like any other.
+            :data:`PIN_POSE_TOLERANCE`, or within the judge's tolerances where no solution of
+            frame 0 lies within :data:`START_GAP` of it; frame 0 then has ``q0``'s own error);
+            else the step from it to frame 0 is costed and checked like any other.
         max_joint_step: largest L∞ joint step [rad] between frames; a frame that can only be
             reached by a larger one is a ``"reconfigure"`` frame. Default
             :data:`RECONFIGURE_STEP`, as a threshold only. Where the path needs larger steps
@@ -221,12 +231,19 @@ def track(
     pinned = pin_exact = False
     if prev0 is not None:  # q0 reaches frame 0 itself: the path starts exactly there
         gap = np.where(valid[0, -1], np.abs(q_samples[0, -1] - prev0).max(axis=-1), np.inf)
+        with np.errstate(invalid="ignore"):  # NaN (no branch) is not valid anyway
+            nearest = np.where(valid[0], np.abs(q_samples[0] - prev0).max(axis=-1), np.inf)
         if gap.min() <= PIN_TOLERANCE:
             pinned = True
-        elif _solves(arm, targets[0], prev0):
+        elif _solves(arm, targets[0], prev0, PIN_POSE_TOLERANCE, PIN_POSE_TOLERANCE) or (
+            nearest.min() > START_GAP
+            and _solves(arm, targets[0], prev0, position_tolerance, orientation_tolerance)
+        ):
             # A singular spherical joint: the closed form at q0's swivel splits its first and
             # third angles its own way (maybe outside the limits), and q0 is another of that
-            # continuum of solutions. It stands for the branch nearest it there.
+            # continuum of solutions (to round-off), or no solution of frame 0 is near q0,
+            # which the judge counts as reaching it (START_GAP). It stands for the branch
+            # nearest it there.
             with np.errstate(invalid="ignore"):
                 near = np.abs(q_samples[0, -1] - prev0).max(axis=-1)
             gap = np.where(np.isfinite(near), near, np.inf)
@@ -372,16 +389,19 @@ def _best_route(
     return route
 
 
-def _solves(arm: Arm, target: NDArray[np.float64], q: NDArray[np.float64]) -> bool:
-    """Whether ``q`` (7,) is within the limits and reaches ``target`` (4, 4) to round-off.
+def _solves(
+    arm: Arm, target: NDArray[np.float64], q: NDArray[np.float64], position: float,
+    orientation: float,
+) -> bool:  # fmt: skip
+    """Whether ``q`` (7,) is within the limits and reaches ``target`` (4, 4).
 
-    Pinocchio's FK within :data:`PIN_POSE_TOLERANCE` in position [m] and in orientation [rad].
+    Pinocchio's FK within ``position`` [m] and ``orientation`` [rad].
     """
     if not bool(arm.within_limits(q)):
         return False
     reached = arm.fk(q)
-    return bool(position_error(target, reached) <= PIN_POSE_TOLERANCE
-                and orientation_error(target, reached) <= PIN_POSE_TOLERANCE)  # fmt: skip
+    return bool(position_error(target, reached) <= position
+                and orientation_error(target, reached) <= orientation)  # fmt: skip
 
 
 def _largest_step(p: Problem, route: Route) -> float:
