@@ -297,19 +297,26 @@ def test_a_q0_at_a_singular_joint_is_where_the_path_starts(
     assert (res.status == "ok").all() and res.reconfigurations.size == 0, why
     assert res.max_step <= GOAL_RATIO * np.abs(np.diff(q, axis=0)).max(), why
     assert res.position_error.max() < 1e-12 and res.orientation_error.max() < 1e-12
-    # Frame 0 a little off q0's pose: every exact solution of it is far from q0 (a gimbal tilts
-    # towards a tiny offset by turning its split), so the route swung out and back, 0.19-0.25 rad
-    # to frame 0 and 0.17-0.21 rad to frame 1 on the paper arm (3.5-4.2x, under the threshold).
-    # A q0 the judge counts as reaching frame 0 is frame 0 itself, with its own error.
+    # Frame 0 a little off q0's pose: every exact solution of it may be far from q0 (a gimbal
+    # tilts towards a tiny offset by turning its split): from the paper arm's q0 the route swung
+    # out and back, 0.19-0.25 rad to frame 0 and 0.17-0.21 rad to frame 1 (3.5-4.2x, under the
+    # threshold). A q0 the judge counts as reaching frame 0 may be frame 0 itself, with its own
+    # error, where that route costs less than one through an exact frame 0.
+    gen_step = np.abs(np.diff(q, axis=0)).max()
     for offset in (1e-9, 5e-6):
         moved = poses.copy()
         moved[0, 0, 3] += offset
         near = track(arm, moved, q0=q0)
-        assert np.array_equal(near.q[0], q0), (why, offset)
-        assert near.position_error[0] == pytest.approx(offset, rel=1e-3), (why, offset)
         assert near.success.all() and near.reconfigurations.size == 0, (why, offset)
-        assert near.max_step <= GOAL_RATIO * np.abs(np.diff(q, axis=0)).max(), (why, offset)
+        assert near.max_step <= GOAL_RATIO * gen_step, (why, offset)
+        assert np.abs(near.q[0] - q0).max() <= 0.25 * gen_step, (why, offset)  # no swing
         assert near.position_error[1:].max() < 1e-12, (why, offset)
+        if np.array_equal(near.q[0], q0):
+            assert near.position_error[0] == pytest.approx(offset, rel=1e-3), (why, offset)
+        else:
+            assert near.position_error[0] < 1e-12, (why, offset)
+        if name == "paper":  # no exact frame 0 within 0.218 rad of q0: q0 itself
+            assert np.array_equal(near.q[0], q0), (why, offset)
     # Beyond the judge's tolerance q0 is a start configuration, not frame 0: frame 0 is exact.
     moved = poses.copy()
     moved[0, 0, 3] += 2e-5

@@ -86,7 +86,9 @@ that is not the closed form at its own swivel (a singular spherical joint) is st
 path starts at ``q0`` itself."""
 START_GAP = 1e-3
 """Where no frame-0 candidate comes within this L∞ distance [rad] of ``q0``, a ``q0`` that reaches
-frame 0 within the judge's tolerances is frame 0 itself. Near a singular spherical joint the
+frame 0 within the judge's tolerances may be frame 0 itself: the route from it and the route
+from an exact frame 0 (the step from ``q0`` costed) are both searched, and the cheaper is kept.
+Near a singular spherical joint the
 exact solutions of a pose a little off ``q0``'s lie far from it, whatever how little: from the
 paper arm's ``q0 = (0.3, 0, −0.2, 1, 0.4, 0, 0.1)`` (shoulder and wrist aligned), frame 0's
 position moved by 1e-11 m or by 1e-8 m, every closed-form solution is at least 0.218 rad away
@@ -156,8 +158,9 @@ def track(
             where the closed form splits the joint's first and third angles its own way, ``q0``
             itself when it is within the limits and reaches frame 0 within
             :data:`PIN_POSE_TOLERANCE`, or within the judge's tolerances where no solution of
-            frame 0 lies within :data:`START_GAP` of it; frame 0 then has ``q0``'s own error);
-            else the step from it to frame 0 is costed and checked like any other.
+            frame 0 lies within :data:`START_GAP` of it and that route costs less than one from
+            an exact frame 0; frame 0 then has ``q0``'s own error); else the step from it to
+            frame 0 is costed and checked like any other.
         max_joint_step: largest L∞ joint step [rad] between frames; a frame that can only be
             reached by a larger one is a ``"reconfigure"`` frame. Default
             :data:`RECONFIGURE_STEP`, as a threshold only. Where the path needs larger steps
@@ -229,21 +232,26 @@ def track(
     q_samples = np.concatenate([q_win, sol.q], axis=1)
     valid = np.concatenate([valid_win, sol.valid & real[..., None]], axis=1)
     pinned = pin_exact = False
+    unpinned = None  # frame 0's candidates besides q0 itself, where q0 stands for one of them
     if prev0 is not None:  # q0 reaches frame 0 itself: the path starts exactly there
         gap = np.where(valid[0, -1], np.abs(q_samples[0, -1] - prev0).max(axis=-1), np.inf)
         with np.errstate(invalid="ignore"):  # NaN (no branch) is not valid anyway
             nearest = np.where(valid[0], np.abs(q_samples[0] - prev0).max(axis=-1), np.inf)
         if gap.min() <= PIN_TOLERANCE:
             pinned = True
-        elif _solves(arm, targets[0], prev0, PIN_POSE_TOLERANCE, PIN_POSE_TOLERANCE) or (
+        elif (exact := _solves(arm, targets[0], prev0, PIN_POSE_TOLERANCE,
+                               PIN_POSE_TOLERANCE)) or (
             nearest.min() > START_GAP
             and _solves(arm, targets[0], prev0, position_tolerance, orientation_tolerance)
-        ):
+        ):  # fmt: skip
             # A singular spherical joint: the closed form at q0's swivel splits its first and
             # third angles its own way (maybe outside the limits), and q0 is another of that
             # continuum of solutions (to round-off), or no solution of frame 0 is near q0,
-            # which the judge counts as reaching it (START_GAP). It stands for the branch
-            # nearest it there.
+            # which the judge counts as reaching it (START_GAP): then the exact candidates
+            # are searched too, from q0, and the cheaper route is kept. It stands for the
+            # branch nearest it there.
+            if not exact and valid[0].any():
+                unpinned = (valid.copy(), q_samples[0].copy())
             with np.errstate(invalid="ignore"):
                 near = np.abs(q_samples[0, -1] - prev0).max(axis=-1)
             gap = np.where(np.isfinite(near), near, np.inf)
@@ -253,25 +261,24 @@ def track(
             valid[0] = False
             valid[0, -1, int(np.argmin(gap))] = True
     reachable: NDArray[np.bool_] = np.asarray(valid.any(axis=(1, 2)))
-    # Samples with a spherical joint exactly aligned: their splits are free (splits.py).
-    free = np.zeros_like(valid)
-    free[valid] = splits.free(arm, q_samples[valid])
-    free_or_none = free if free.any() else None
     prepared = Prepared.of(arm, targets)
-    sampled = usable_elbows(valid)
     ctx = objectives.context(arm, targets, comps, objective, down=down, head=head)
     scorer = Scorer(arm, ctx, float(weight), StepCost(wts, threshold))
+    joint_weights = np.ones(7) if wts is None else wts
 
-    q = np.empty((n, 7))
-    swivel = np.full(n, np.nan)
-    branch = np.full(n, -1, dtype=np.int64)
-    q_prev = prev0
-    for a, z in _runs(reachable):
-        frames = np.arange(a, z)
-        problem = Problem(arm, frames, comps, scorer, q_prev,
-                          np.ones(7) if wts is None else wts, prepared, sampled,
-                          pinned and a == 0, pin_exact and a == 0)  # fmt: skip
-        run_free = None if free_or_none is None else free_or_none[a:z]
+    def run_route(
+        a: int, z: int, q_prev: NDArray[np.float64] | None, valid: NDArray[np.bool_],
+        q_samples: NDArray[np.float64], pin: bool, exact: bool,
+    ) -> tuple[Route, Problem]:  # fmt: skip
+        """The route of the run of frames ``a:z`` from ``q_prev``, and its problem."""
+        # Samples with a spherical joint exactly aligned: their splits are free (splits.py).
+        free = np.zeros_like(valid[a:z])
+        free[valid[a:z]] = splits.free(arm, q_samples[a:z][valid[a:z]])
+        run_free = free if free.any() else None
+        sampled = np.zeros((n, 2), dtype=bool)
+        sampled[a:z] = usable_elbows(valid[a:z])
+        problem = Problem(arm, np.arange(a, z), comps, scorer, q_prev, joint_weights, prepared,
+                          sampled, pin, exact)  # fmt: skip
         route = _best_route(arm, problem, samples[a:z], q_samples[a:z], valid[a:z], max_states,
                             windows.shape[1], run_free, win)  # fmt: skip
         if threshold < RECONFIGURE_STEP and _largest_step(problem, route) > threshold:
@@ -283,6 +290,23 @@ def track(
                                 max_states, windows.shape[1], run_free, win)  # fmt: skip
             if _largest_step(problem, other) < _largest_step(problem, route):
                 route = other
+        return route, problem
+
+    q = np.empty((n, 7))
+    swivel = np.full(n, np.nan)
+    branch = np.full(n, -1, dtype=np.int64)
+    q_prev = prev0
+    for a, z in _runs(reachable):
+        route, problem = run_route(a, z, q_prev, valid, q_samples, pinned and a == 0,
+                                   pin_exact and a == 0)  # fmt: skip
+        if a == 0 and unpinned is not None:  # q0 as frame 0, or an exact frame 0 from q0
+            other_valid, other_q0 = unpinned
+            other_q = q_samples.copy()
+            other_q[0] = other_q0
+            free_route, free_problem = run_route(a, z, q_prev, other_valid, other_q, False,
+                                                 False)  # fmt: skip
+            if _route_cost(free_problem, free_route, None) < _route_cost(problem, route, None):
+                route = free_route
         q[a:z], swivel[a:z], branch[a:z] = route.q, route.swivel, route.branch
         q_prev = route.q[-1]
     status = np.full(n, "ok", dtype=object)
