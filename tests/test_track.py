@@ -427,6 +427,47 @@ def test_a_path_that_keeps_a_joint_nearly_aligned_is_followed_continuously(
     assert arm.within_limits(res.q).all()
 
 
+def _rounded(poses: np.ndarray, step: float) -> np.ndarray:
+    """``poses`` as a CSV file of that resolution holds them: positions and quaternions rounded."""
+    from scipy.spatial.transform import Rotation
+
+    out = poses.copy()
+    out[:, :3, 3] = np.round(poses[:, :3, 3] / step) * step
+    quat = np.round(Rotation.from_matrix(poses[:, :3, :3]).as_quat() / step) * step
+    out[:, :3, :3] = Rotation.from_quat(quat).as_matrix()
+    return out
+
+
+@pytest.mark.parametrize(
+    ("value", "rounding", "before"),
+    [(1e-3, 0.0, "a 0.299 rad reconfiguration at frame 85, 6.11x"),
+     (0.0, 1e-6, "a reconfiguration, 6.11x")],
+)  # fmt: skip
+def test_a_path_that_holds_a_joint_in_narrow_windows_keeps_a_band_of_splits(
+    arms: dict, value: float, rounding: float, before: str
+) -> None:
+    # The paper arm's wrist held 1e-3 rad from straight, or straight with the poses rounded as a
+    # CSV file's 6 decimals (aligned at no frame: each about 1e-9 rad from it). The joint's split
+    # drifted with the least motion into q7's wrap at -pi and the route reconfigured (4f82b31:
+    # ``before``). Along such a stretch the search runs again on finer sheets, a band of splits
+    # (search.holds_narrow), and the cheaper route is kept.
+    from arm_ik.trajectory.candidates import singular_windows
+    from arm_ik.trajectory.search import holds_narrow
+
+    arm = arms["paper"]
+    q = _path(arm, 0, 200).q.copy()
+    q[:, 5] = value
+    poses = arm.fk(q) if rounding == 0.0 else _rounded(arm.fk(q), rounding)
+    frames = np.arange(200)
+    assert holds_narrow(singular_windows(arm, poses), frames)
+    assert not holds_narrow(singular_windows(arm, arm.fk(_path(arm, 0, 200).q)), frames)
+    res = track(arm, poses, q0=q[0])
+    assert (res.status == "ok").all() and res.reconfigurations.size == 0, before
+    assert res.max_step <= GOAL_RATIO * np.abs(np.diff(q, axis=0)).max(), before
+    assert res.position_error[1:].max() < 2e-12 and res.orientation_error[1:].max() < 2e-12
+    assert arm.within_limits(res.q).all()
+
+
 @pytest.mark.parametrize(("seed", "before"), [(1, 6.10), (5, 6.29)])
 def test_a_path_through_the_shoulders_gimbal_lock_at_a_frame_is_followed(
     arms: dict, seed: int, before: float

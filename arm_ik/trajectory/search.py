@@ -122,6 +122,11 @@ a few large jumps to save the count: human-left seed 7, whose steps are 0.016 ra
 CARRY_WIDTH = 1e-3
 """Widest window [rad] :func:`_carry` carries states in (the hand moves a window by ~0.02 rad
 of swivel per frame: a wider one keeps its states by holding their swivels)."""
+HELD_NARROW = 20
+"""Consecutive frames with a narrow singular window (:func:`_narrow`) from which on a path holds
+a joint nearly aligned (:func:`holds_narrow`). The random smooth paths of the benchmark seeds
+0–999 cross such windows in at most 17 consecutive frames (human-left seed 70), and paths that
+hold the paper arm's wrist 1e-3 rad from straight stay in them for 31–200 frames."""
 CARRY = 32.0
 """Window widths from its singular swivel within which :func:`_carry` carries a state (twice
 the farthest window sample, :data:`~arm_ik.trajectory.candidates.WINDOW_OFFSETS`)."""
@@ -283,6 +288,21 @@ def _narrow(win: Windows) -> NDArray[np.bool_]:
     return np.asarray(win.sharp & (win.width > 0.0) & (win.width <= CARRY_WIDTH))
 
 
+def holds_narrow(win: Windows, frames: NDArray[np.intp]) -> bool:
+    """Whether ``frames`` hold a joint in narrow singular windows for :data:`HELD_NARROW` frames.
+
+    There the free frames' sheets (:data:`FREE_SHEET_WIDTH`) may keep the joint's split where the
+    usual ones lose it (``sweep(..., fine_narrow=True)``).
+    """
+    narrow = np.asarray(_narrow(win).any(axis=(1, 2, 3)))[frames]
+    run = 0
+    for x in narrow:
+        run = run + 1 if x else 0
+        if run >= HELD_NARROW:
+            return True
+    return False
+
+
 def sweep(
     arm: Arm,
     prepared: Prepared,
@@ -297,6 +317,7 @@ def sweep(
     windows: int = 0,
     free: NDArray[np.bool_] | None = None,
     carried: Windows | None = None,
+    fine_narrow: bool = False,
 ) -> list[States]:
     """The DP through a run of reachable frames (see the module docstring): every frame's states.
 
@@ -325,6 +346,10 @@ def sweep(
             (:func:`~arm_ik.trajectory.candidates.singular_windows`), or ``None``: a state
             inside a narrow one continues from the same place in that window at the next
             frame (:func:`_carry`), not from its swivel.
+        fine_narrow: prune the frames with a narrow window of ``carried`` on the free frames'
+            sheets (:data:`FREE_SHEET_WIDTH`), a band of the joint's splits: along a path that
+            holds a joint nearly aligned, 0.5 rad sheets keep only the least-motion split,
+            which can drift into a joint's wrap at ±π.
     """
     k = kernels()
     c = compiled.arm_constants(arm)
@@ -383,7 +408,7 @@ def sweep(
         cost_n = cost_n + scorer.objective(int(frames[t]), b_n, phi_n, q_n)
         phi_n = wrap(phi_n)
         # Where a joint is aligned, its split is the free motion: finer sheets keep a band of it.
-        fine = free is not None and free[t].any()
+        fine = (free is not None and free[t].any()) or (fine_narrow and carries[frames[t]])
         keep = k.prune(phi_n, b_n, q_n, cost_n, from_window, max_states, WINDOW_STATES,
                        *(fine_bins if fine else bins))  # fmt: skip
         st = States(phi_n[keep], b_n[keep], q_n[keep], cost_n[keep], back_n[keep])

@@ -70,6 +70,7 @@ from arm_ik.trajectory.search import (
     Scorer,
     StepCost,
     backtrack,
+    holds_narrow,
     meet,
     sweep,
 )
@@ -279,15 +280,15 @@ def track(
         sampled[a:z] = usable_elbows(valid[a:z])
         problem = Problem(arm, np.arange(a, z), comps, scorer, q_prev, joint_weights, prepared,
                           sampled, pin, exact)  # fmt: skip
-        route = _best_route(arm, problem, samples[a:z], q_samples[a:z], valid[a:z], max_states,
-                            windows.shape[1], run_free, win)  # fmt: skip
+        route = _searched(arm, problem, samples[a:z], q_samples[a:z], valid[a:z], max_states,
+                          windows.shape[1], run_free, win)  # fmt: skip
         if threshold < RECONFIGURE_STEP and _largest_step(problem, route) > threshold:
             # The path needs steps beyond max_joint_step: the route of least motion (searched
             # at the default threshold) may exceed it less than the one that avoided it.
             loose = replace(problem, scorer=Scorer(arm, ctx, float(weight),
                                                    StepCost(wts, RECONFIGURE_STEP)))  # fmt: skip
-            other = _best_route(arm, loose, samples[a:z], q_samples[a:z], valid[a:z],
-                                max_states, windows.shape[1], run_free, win)  # fmt: skip
+            other = _searched(arm, loose, samples[a:z], q_samples[a:z], valid[a:z],
+                              max_states, windows.shape[1], run_free, win)  # fmt: skip
             if _largest_step(problem, other) < _largest_step(problem, route):
                 route = other
         return route, problem
@@ -347,10 +348,32 @@ def track(
     )  # fmt: skip
 
 
-def _best_route(
+def _searched(
     arm: Arm, p: Problem, samples: NDArray[np.float64], q_all: NDArray[np.float64],
     valid: NDArray[np.bool_], max_states: int, windows: int, free: NDArray[np.bool_] | None,
     win: Windows,
+) -> Route:  # fmt: skip
+    """:func:`_best_route`; along a run that holds a joint nearly aligned, the cheaper of two.
+
+    Where the run stays in narrow singular windows for
+    :data:`~arm_ik.trajectory.search.HELD_NARROW` frames or more, the search is run again with
+    those frames pruned on finer sheets (``fine_narrow``) and the cheaper refined route kept:
+    each alone loses paths the other follows (paper arm, wrist held 1e-3 rad from straight,
+    ``docs/trajectories.md``). No run of the benchmark seeds' paths has such a stretch.
+    """
+    route = _best_route(arm, p, samples, q_all, valid, max_states, windows, free, win)
+    if holds_narrow(win, p.frames):
+        other = _best_route(arm, p, samples, q_all, valid, max_states, windows, free, win,
+                            fine_narrow=True)  # fmt: skip
+        if _route_cost(p, other, None) < _route_cost(p, route, None):
+            route = other
+    return route
+
+
+def _best_route(
+    arm: Arm, p: Problem, samples: NDArray[np.float64], q_all: NDArray[np.float64],
+    valid: NDArray[np.bool_], max_states: int, windows: int, free: NDArray[np.bool_] | None,
+    win: Windows, *, fine_narrow: bool = False,
 ) -> Route:  # fmt: skip
     """Sweep forwards and backwards, join the two at their best meeting frame, refine.
 
@@ -368,10 +391,12 @@ def _best_route(
     ``free`` marks the samples with an exactly aligned joint (:mod:`~arm_ik.trajectory.splits`),
     or is ``None``: the sweeps also offer them split towards each state, and the refinement
     holds the frames whose split the search chose so. ``win``: the path's singular windows,
-    whose narrow ones every sweep carries its states through.
+    whose narrow ones every sweep carries its states through (and, with ``fine_narrow``, prunes
+    on finer sheets: :func:`~arm_ik.trajectory.search.sweep`).
     """
     forward = sweep(arm, p.prepared, samples, q_all, valid, p.scorer, p.frames, p.q_prev,
-                    max_states=max_states, windows=windows, free=free, carried=win)  # fmt: skip
+                    max_states=max_states, windows=windows, free=free, carried=win,
+                    fine_narrow=fine_narrow)  # fmt: skip
 
     def refined(route: Route) -> Route:
         if free is None and not p.pin_exact:
@@ -392,7 +417,8 @@ def _best_route(
         k = int(jumps[0])  # the first jump k -> k + 1: sweep back from frame k + 1 to the start
         back = sweep(arm, p.prepared, samples[k::-1], q_all[k::-1], valid[k::-1], p.scorer,
                      p.frames[k::-1], route.q[k + 1], max_states=max_states, windows=windows,
-                     free=None if free is None else free[k::-1], carried=win)  # fmt: skip
+                     free=None if free is None else free[k::-1], carried=win,
+                     fine_narrow=fine_narrow)  # fmt: skip
         head = meet(p.scorer, forward[: k + 1], back[::-1])
         if _route_cost(p, head, route.q[k + 1]) + 1e-12 < _route_cost(
             p, _cut(route, k + 1), route.q[k + 1]
@@ -406,7 +432,8 @@ def _best_route(
     if _steep(route).size:  # still a steep step: a backward sweep from the run's far end
         back = sweep(arm, p.prepared, samples[::-1], q_all[::-1], valid[::-1], p.scorer,
                      p.frames[::-1], None, max_states=max_states, windows=windows,
-                     free=None if free is None else free[::-1], carried=win)  # fmt: skip
+                     free=None if free is None else free[::-1], carried=win,
+                     fine_narrow=fine_narrow)  # fmt: skip
         joined = refined(meet(p.scorer, forward, back[::-1]))
         if _route_cost(p, joined, None) + 1e-12 < _route_cost(p, route, None):
             route = joined
