@@ -468,6 +468,31 @@ def test_a_path_that_holds_a_joint_in_narrow_windows_keeps_a_band_of_splits(
     assert arm.within_limits(res.q).all()
 
 
+@pytest.mark.parametrize(
+    ("name", "side", "before"),
+    [("human-left", "lower", "50 reconfigurations, 107x"),  # the elbow straight
+     ("paper", "upper", "90 reconfigurations, 126x")],  # folded to its limit
+)  # fmt: skip
+def test_a_path_with_the_elbow_held_at_a_limit_and_rounded_poses_is_followed(
+    arms: dict, name: str, side: str, before: str
+) -> None:
+    # The elbow held at a limit puts the wrist on an end of the reach; rounded to 1e-9 (a CSV
+    # file's digits), half the frames lie 1e-10-1e-9 m beyond it. They were solved one by one,
+    # at arbitrary swivels (4f82b31: ``before``); now their wrists are moved onto the reach.
+    arm = arms[name]
+    q = _path(arm, 0, 200).q.copy()
+    q[:, 3] = arm.lower[3] if side == "lower" else arm.upper[3]
+    poses = _rounded(arm.fk(q), 1e-9)
+    res = track(arm, poses, q0=q[0])
+    assert res.success.all() and res.reconfigurations.size == 0, before
+    assert res.max_step <= GOAL_RATIO * np.abs(np.diff(q, axis=0)).max(), before
+    assert res.position_error.max() < 2e-9 and res.orientation_error.max() < 2e-9
+    assert res.orientation_error[1:].max() < 2e-12  # frame 0 may be q0 itself (START_GAP)
+    beyond = res.position_error > 1e-12  # the moved frames: the move is their error
+    assert 20 < beyond.sum() < 180, int(beyond.sum())
+    assert arm.within_limits(res.q).all()
+
+
 @pytest.mark.parametrize(("seed", "before"), [(1, 6.10), (5, 6.29)])
 def test_a_path_through_the_shoulders_gimbal_lock_at_a_frame_is_followed(
     arms: dict, seed: int, before: float

@@ -41,7 +41,9 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from arm_ik.analytic import all_solutions, swivel_of, swivel_partition
+from arm_ik.analytic import all_solutions, srs_geometry, swivel_of, swivel_partition
+from arm_ik.analytic.geometry import SRSGeometry
+from arm_ik.analytic.swivel import REACH_TOLERANCE
 from arm_ik.exceptions import InvalidInputError
 from arm_ik.model import Arm
 from arm_ik.numeric import readonly
@@ -96,6 +98,10 @@ position moved by 1e-11 m or by 1e-8 m, every closed-form solution is at least 0
 (the split a gimbal needs to tilt towards that offset), and the route swung out to frame 0 and
 back at frame 1 (0.193 and 0.170 rad at 1e-11 m, 3.47× the path's largest step, under the
 threshold: not marked). A regular ``q0`` off by ``δ`` has a solution about ``δ`` away."""
+REACH_MOVE = 0.9
+"""Largest radial wrist move, as a share of the position tolerance, that brings a frame just
+beyond either end of the reach onto it (:func:`_onto_reach`; the exact solver's largest such move
+for one target, :data:`arm_ik.analytic.solver.MOVES`)."""
 SAMPLE_SPACING = math.radians(30.0)
 """Default largest spacing [rad] of the swivel samples inside a feasible piece."""
 STEP_NORMS = ("linf", "l2")
@@ -108,6 +114,30 @@ def _positive(value: object, name: str, what: str) -> float:
         math.isfinite(value) and value > 0):  # fmt: skip
         raise InvalidInputError(name, what, repr(value))
     return float(value)
+
+
+def _onto_reach(
+    geom: SRSGeometry, poses: NDArray[np.float64], limit: float
+) -> NDArray[np.float64]:  # fmt: skip
+    """``poses`` (T, 4, 4), those within ``limit`` [m] beyond the reach's ends moved onto them.
+
+    A frame whose shoulder–wrist distance lies beyond the range the elbow limits allow by more
+    than the closed form's slack (:data:`~arm_ik.analytic.swivel.REACH_TOLERANCE`) but at most
+    ``limit`` is translated radially, its wrist centre onto the nearer end. Along a path that
+    holds the elbow at a limit (a human arm reaching with its elbow straight), rounded poses (a
+    CSV file's digits) leave every other frame 1e-10–1e-9 m beyond the reach: solved one by one,
+    their swivels were arbitrary and the route jumped at 76–104 frames of 200 (59–278× the
+    generating path's largest step). The judge measures each frame against its given pose.
+    """
+    w = poses[:, :3, :3] @ geom.wrist_centre_in_tip + poses[:, :3, 3] - geom.shoulder_centre
+    dist = np.linalg.norm(w, axis=1)
+    to = np.clip(dist, geom.reach_min, geom.reach_max)
+    move = (np.abs(to - dist) > REACH_TOLERANCE) & (np.abs(to - dist) <= limit) & (dist > 0)
+    if not move.any():
+        return poses
+    out = poses.copy()
+    out[move, :3, 3] += ((to[move] - dist[move]) / dist[move])[:, None] * w[move]
+    return out
 
 
 def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
@@ -215,7 +245,9 @@ def track(
         raise InvalidInputError("max_states", "an integer >= 1", repr(max_states))
 
     # Everything below works in the root frame; the judge takes the poses as given.
-    targets, arm_given, arm = arm.to_root(given), arm, arm.in_root()
+    arm_given, arm = arm, arm.in_root()
+    asked = arm_given.to_root(given)  # the poses as given, in the root frame
+    targets = _onto_reach(srs_geometry(arm), asked, REACH_MOVE * position_tolerance)
     partition = swivel_partition(arm, targets)
     comps = components(partition)
     extra = np.full((n, 1), np.nan)
@@ -240,10 +272,10 @@ def track(
             nearest = np.where(valid[0], np.abs(q_samples[0] - prev0).max(axis=-1), np.inf)
         if gap.min() <= PIN_TOLERANCE:
             pinned = True
-        elif (exact := _solves(arm, targets[0], prev0, PIN_POSE_TOLERANCE,
+        elif (exact := _solves(arm, asked[0], prev0, PIN_POSE_TOLERANCE,
                                PIN_POSE_TOLERANCE)) or (
             nearest.min() > START_GAP
-            and _solves(arm, targets[0], prev0, position_tolerance, orientation_tolerance)
+            and _solves(arm, asked[0], prev0, position_tolerance, orientation_tolerance)
         ):  # fmt: skip
             # A singular spherical joint: the closed form at q0's swivel splits its first and
             # third angles its own way (maybe outside the limits), and q0 is another of that
@@ -315,7 +347,7 @@ def track(
         bad = np.flatnonzero(~reachable)
         closest = solve(
             arm,
-            targets[bad],
+            asked[bad],
             "analytic",
             position_tolerance=position_tolerance,
             orientation_tolerance=orientation_tolerance,
