@@ -493,6 +493,41 @@ def test_a_path_with_the_elbow_held_at_a_limit_and_rounded_poses_is_followed(
     assert arm.within_limits(res.q).all()
 
 
+def test_an_angle_at_its_seam_is_written_on_the_neighbours_side() -> None:
+    from arm_ik.trajectory.candidates import SEAM, match_seams
+
+    seams = np.array([True, False, True, True, True, True, True])
+    q = np.array([[math.pi - 1e-12, math.pi - 1e-12, -math.pi + 5e-11, 1.0, math.pi - 1e-6, 0, 0]])
+    ref = np.array([-3.0, -3.0, 3.1, 1.0, -3.0, 0.0, 0.0])
+    out = match_seams(seams, q, ref)
+    # Joint 1 flips (its seam, the reference across it); joint 2 has no seam; joint 3 flips to
+    # the reference's side; joint 5 is 1e-6 from π, not at the seam: a real jump stays one.
+    np.testing.assert_allclose(out[0, [0, 2]], [-math.pi - 1e-12, math.pi + 5e-11], atol=1e-15)
+    np.testing.assert_array_equal(out[0, [1, 3, 4, 5, 6]], q[0, [1, 3, 4, 5, 6]])
+    assert np.abs(np.abs(out[0, [0, 2]]) - math.pi).max() <= SEAM
+    assert match_seams(seams, q, q) is q  # nothing to flip: the input itself
+
+
+@pytest.mark.parametrize(
+    ("joint", "side", "seed", "before"),
+    [(6, "lower", 5, "two 2pi steps at frames 0 and 1, 222.85x"),
+     (4, "lower", 2, "two reconfigurations, 114.38x")],
+)  # fmt: skip
+def test_a_path_holding_a_joint_at_its_seam_follows_it(
+    arms: dict, joint: int, side: str, seed: int, before: str
+) -> None:
+    # The paper arm's q5 or q7 held at -pi, where its limits meet (pi and -pi are one angle,
+    # both within them): the closed form's atan2 returns pi or -pi at random with the sign of a
+    # rounding error, and the route took 2pi steps or left the limit (4f82b31: ``before``).
+    arm = arms["paper"]
+    q = _path(arm, seed, 200).q.copy()
+    q[:, joint] = arm.lower[joint] if side == "lower" else arm.upper[joint]
+    res = track(arm, arm.fk(q), q0=q[0])
+    assert (res.status == "ok").all() and res.reconfigurations.size == 0, before
+    assert res.max_step <= GOAL_RATIO * np.abs(np.diff(q, axis=0)).max(), before
+    assert arm.within_limits(res.q).all() and res.position_error.max() < 1e-12
+
+
 @pytest.mark.parametrize(("seed", "before"), [(1, 6.10), (5, 6.29)])
 def test_a_path_through_the_shoulders_gimbal_lock_at_a_frame_is_followed(
     arms: dict, seed: int, before: float

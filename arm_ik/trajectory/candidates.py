@@ -99,6 +99,48 @@ class Prepared:
                                    np.require(elbows, np.bool_, ("C", "W")))  # fmt: skip
 
 
+SEAM = 1e-10
+"""How near [rad] to ±π a joint whose limits hold the whole circle is at its seam, where ``π`` and
+``−π`` are one angle and both within the limits (their tolerance,
+:data:`arm_ik.model.LIMIT_TOLERANCE`)."""
+
+
+_SEAMS: weakref.WeakKeyDictionary[Arm, NDArray[np.bool_]] = weakref.WeakKeyDictionary()
+
+
+def seam_joints(arm: Arm) -> NDArray[np.bool_]:
+    """Which joints' limits hold the whole circle ``[−π, π]``, shape (7,) (cached per arm)."""
+    seams = _SEAMS.get(arm)
+    if seams is None:
+        from arm_ik.analytic.limits import covers_circle
+
+        geom = srs_geometry(arm)
+        seams = _SEAMS[arm] = np.array([covers_circle(geom, j) for j in range(7)])
+        seams.flags.writeable = False
+    return seams
+
+
+def match_seams(
+    seams: NDArray[np.bool_], q: NDArray[np.float64], ref: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """``q`` (..., 7) with each angle at its joint's seam written on ``ref``'s side of it.
+
+    An angle within :data:`SEAM` of ±π whose joint's limits hold the whole circle (``seams``) is
+    the same angle as its value ∓ 2π, also within the limits' tolerance; where ``ref`` (broadcast
+    against ``q``) lies more than π from it, that other value is the one continuous with
+    ``ref``. The closed form's ``atan2`` returns ``π`` or ``−π`` there at random with the sign of
+    a rounding error, and a path holding the paper arm's ``q7`` at its limit −π took 2π steps
+    (``docs/trajectories.md``). Returns ``q`` itself where nothing changes.
+    """
+    if not seams.any() or not kernels().any_at_seam(np.ascontiguousarray(q).reshape(-1, 7), seams):
+        return q  # the usual case, checked without temporaries
+    with np.errstate(invalid="ignore"):  # NaN (no branch) stays NaN
+        flip = seams & (np.abs(q) > math.pi - SEAM) & (np.abs(q - ref) > math.pi)
+    if not flip.any():
+        return q
+    return np.where(flip, q - TWO_PI * np.sign(q), q)
+
+
 def usable_elbows(valid: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """Per frame, the elbow signs with a valid sample: ``valid`` (T, J, 8) → (T, 2).
 

@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from arm_ik.analytic.kernels import (
+    L_COVERS,
     LIMIT_TOL,
     W_EX,
     W_FL,
@@ -139,6 +140,68 @@ def one_pose(
     for k in range(m):
         _branches_into(jt, lim, ws, live, swivels[k], elbows, q[k], exists[k], valid[k])
     return q, exists, valid
+
+
+SEAM = 1e-10
+""":data:`arm_ik.trajectory.candidates.SEAM`."""
+
+
+@_jit_inline
+def _at_seam(lim: np.ndarray, x: np.ndarray) -> bool:
+    """Whether an angle of ``x`` (7,) lies at its joint's seam: within ``SEAM`` of ±π."""
+    for j in range(7):
+        if lim[j, L_COVERS] != 0.0 and abs(x[j]) > math.pi - SEAM:
+            return True
+    return False
+
+
+@_jit
+def any_at_seam(q: np.ndarray, seams: np.ndarray) -> bool:
+    """Whether an angle of ``q`` (N, 7) lies at its joint's seam (``seams`` (7,)); NaN is not."""
+    for i in range(q.shape[0]):
+        for j in range(7):
+            if seams[j] and abs(q[i, j]) > math.pi - SEAM:
+                return True
+    return False
+
+
+@_jit_inline
+def _match_seams(lim: np.ndarray, x: np.ndarray, ref: np.ndarray) -> None:
+    """:func:`arm_ik.trajectory.candidates.match_seams` of ``x`` (7,) on ``ref`` (7,), in place."""
+    for j in range(7):
+        if lim[j, L_COVERS] != 0.0 and abs(x[j]) > math.pi - SEAM and abs(x[j] - ref[j]) > math.pi:
+            x[j] -= 2.0 * math.pi if x[j] > 0 else -2.0 * math.pi
+
+
+@_jit
+def _seam_samples(
+    lim: np.ndarray, sample_q: np.ndarray, in_window: np.ndarray, near: np.ndarray,
+    q: np.ndarray, cost: np.ndarray, w: np.ndarray, weighted: bool, threshold: float,
+    steep: float, penalty: float, out_q: np.ndarray, out_cost: np.ndarray,
+    out_back: np.ndarray, first: int,
+) -> None:  # fmt: skip
+    """The samples at a seam costed again with their angles there on each state's side.
+
+    Their candidates are ``out_*[first + c]``, written as the sample loop of :func:`successors`
+    wrote them; each is replaced by its cheapest predecessor's, its ``q`` on that side.
+    """
+    matched = np.empty(7)
+    for c in range(sample_q.shape[0]):
+        if not _at_seam(lim, sample_q[c]):
+            continue
+        best, arg = np.inf, 0
+        for s in range(q.shape[0]):
+            if in_window[c] and not near[s]:
+                total = np.inf
+            else:
+                matched[:] = sample_q[c]
+                _match_seams(lim, matched, q[s])
+                total = cost[s] + step_cost(matched, q[s], w, weighted, threshold, steep, penalty)
+            if total < best or s == 0:
+                best, arg = total, s
+        out_q[first + c] = sample_q[c]
+        _match_seams(lim, out_q[first + c], q[arg])
+        out_cost[first + c], out_back[first + c] = best, arg
 
 
 @_jit
@@ -311,6 +374,10 @@ def successors(
     out_back = np.empty(size, dtype=np.int64)
     out_window = np.zeros(size, dtype=np.bool_)
     n = 0
+    # An angle at its seam (a joint held at ±π) is written on its predecessor's side.
+    seam_samples = False
+    for c in range(sample_phi.size):
+        seam_samples = seam_samples or _at_seam(lim, sample_q[c])
     for part in range(3):
         count = s_count if part == 0 else (moved.size if part == 1 else last_phi.size)
         for i in range(count):
@@ -331,6 +398,7 @@ def successors(
                     else:
                         out_q[n, j] = last_q[i, b, j]
                 out_phi[n], out_b[n], out_back[n] = ph, b, pred
+                _match_seams(lim, out_q[n], q[pred])
                 out_cost[n] = cost[pred] + step_cost(out_q[n], q[pred], w, weighted, threshold,
                                                      steep, penalty)  # fmt: skip
                 n += 1
@@ -348,6 +416,9 @@ def successors(
         out_q[n] = sample_q[c]
         out_window[n] = in_window[c]
         n += 1
+    if seam_samples:  # samples at a seam: costed, and written, on each state's side of it
+        _seam_samples(lim, sample_q, in_window, near, q, cost, w, weighted, threshold, steep,
+                      penalty, out_q, out_cost, out_back, n - sample_phi.size)  # fmt: skip
     swivels = 2 * (s_count + moved.size) + last_phi.size
     return (out_phi[:n], out_b[:n], out_q[:n], out_cost[:n], out_back[:n], out_window[:n],
             swivels)  # fmt: skip

@@ -52,7 +52,14 @@ from numpy.typing import NDArray
 from arm_ik.model import Arm
 from arm_ik.trajectory import splits
 from arm_ik.trajectory.banded import bounded_step as _bounded_step
-from arm_ik.trajectory.candidates import Components, Prepared, closest_alignment, swivel_scale
+from arm_ik.trajectory.candidates import (
+    Components,
+    Prepared,
+    closest_alignment,
+    match_seams,
+    seam_joints,
+    swivel_scale,
+)
 from arm_ik.trajectory.search import MAX_TURN, Route, Scorer
 
 POLISH_ITERATIONS = 30
@@ -258,6 +265,7 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
     # Lengths shrink inside a singular window (as near alignment as the route is at the start).
     unit = swivel_scale(closest_alignment(p.arm, q))
     h = CURVE_STEP * unit
+    seams = seam_joints(p.arm)
     for it in range(iterations):
         moved_b = b != wall_b  # a relabelled frame's walls are another branch's
         wall_lo[moved_b], wall_hi[moved_b], wall_b = -np.inf, np.inf, b.copy()
@@ -309,6 +317,7 @@ def polish(p: Problem, route: Route, *, iterations: int = POLISH_ITERATIONS) -> 
                     delta = _bounded_step(band, grad, lo_d, hi_d)
                     phi_n = np.clip(phi + delta, lo, hi)
                     q_all, valid = _at(p, phi_n, b)
+                    q_all = match_seams(seams, q_all, q[:, None, :])
                     q_n, ok = q_all[rows, b], valid[rows, b]
                     linear = q + g * (phi_n - phi)[:, None]
                     jumped = ~ok | (np.abs(q_n - linear).max(axis=1) > JUMP)
@@ -363,11 +372,14 @@ def _around(
     cost, and it crept to its iteration limit.
     """
     rows = np.arange(phi.size)
+    seams = seam_joints(p.arm)  # an angle at ±π is written on the route's side (match_seams)
     if first:
         q_fd, _, _ = p.branches(rows, np.stack([phi, phi - h, phi + h], axis=1), b)
+        q_fd = match_seams(seams, q_fd, q[:, None, None, :])
         q, q_m, q_p = q_fd[rows, 0, b], q_fd[rows, 1, b], q_fd[rows, 2, b]
     else:
         q_fd, _, _ = p.branches(rows, np.stack([phi - h, phi + h], axis=1), b)
+        q_fd = match_seams(seams, q_fd, q[:, None, None, :])
         q_m, q_p = q_fd[rows, 0, b], q_fd[rows, 1, b]
     with np.errstate(invalid="ignore"):  # NaN sides (no branch) compare False
         wraps_m = np.abs(q_m - q).max(axis=1) > JUMP
@@ -494,6 +506,7 @@ def local(p: Problem, route: Route) -> Route:
     caps, cap_first = _caps(p, q)
     cap_prev, cap_next = np.concatenate([[cap_first], caps]), np.concatenate([caps, [np.inf]])
     offsets = np.array([-1.0, -0.5, 0.5, 1.0])
+    seams = seam_joints(p.arm)
     unit = swivel_scale(closest_alignment(p.arm, q))  # lengths shrink inside a singular window
     wts = p.joint_weights
     radius = LOCAL_RADIUS[0]
@@ -504,6 +517,7 @@ def local(p: Problem, route: Route) -> Route:
                 continue
             cand = phi[f, None] + radius * unit[f, None] * offsets
             sol_q, _, sol_valid = p.branches(f, cand, b[f])
+            sol_q = match_seams(seams, sol_q, q[f][:, None, None, :])
             prev = np.where((f > 0)[:, None], q[np.maximum(f - 1, 0)],
                             q[f] if p.q_prev is None else p.q_prev)  # fmt: skip
             nxt = q[np.minimum(f + 1, n - 1)]

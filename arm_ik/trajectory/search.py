@@ -68,6 +68,8 @@ from arm_ik.trajectory.candidates import (
     Windows,
     closest_alignment,
     kernels,
+    match_seams,
+    seam_joints,
     swivel_scale,
     usable_elbows,
 )
@@ -220,6 +222,8 @@ def _start(
             np.concatenate([b_s, e_b]),
             np.vstack([qs, e_q]),
         )
+    if q_prev is not None:  # an angle at ±π written on q_prev's side (match_seams)
+        qs = match_seams(seam_joints(scorer.arm), qs, q_prev)
     cost = np.zeros(b_s.size) if q_prev is None else scorer.step(qs - q_prev)
     cost = cost + scorer.objective(frame, b_s, phi_s, qs)
     return States(phi_s, b_s, qs, cost, np.full(b_s.size, -1)), count

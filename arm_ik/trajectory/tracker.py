@@ -57,6 +57,8 @@ from arm_ik.trajectory.candidates import (
     components,
     evaluate_table,
     feasible_samples,
+    match_seams,
+    seam_joints,
     singular_samples,
     singular_windows,
     usable_elbows,
@@ -266,7 +268,9 @@ def track(
     valid = np.concatenate([valid_win, sol.valid & real[..., None]], axis=1)
     pinned = pin_exact = False
     unpinned = None  # frame 0's candidates besides q0 itself, where q0 stands for one of them
+    seams = seam_joints(arm)
     if prev0 is not None:  # q0 reaches frame 0 itself: the path starts exactly there
+        q_samples[0] = match_seams(seams, q_samples[0], prev0)  # ±π on q0's side
         gap = np.where(valid[0, -1], np.abs(q_samples[0, -1] - prev0).max(axis=-1), np.inf)
         with np.errstate(invalid="ignore"):  # NaN (no branch) is not valid anyway
             nearest = np.where(valid[0], np.abs(q_samples[0] - prev0).max(axis=-1), np.inf)
@@ -357,6 +361,13 @@ def track(
         found = closest.success
         swivel[bad[found]] = closest.details["swivel"][found]
         branch[bad[found]] = closest.details["branch"][found]
+    # An angle at its joint's ±π seam on its predecessor's side (match_seams): the search and
+    # the refinement compare them so, and a frame left as the closed form wrote it is not a jump.
+    previous = prev0
+    for t in range(n):
+        if previous is not None and np.isfinite(q[t]).all():
+            q[t] = match_seams(seams, q[t], previous)
+        previous = q[t] if np.isfinite(q[t]).all() else previous
     success, judged, pos, ori = judge(arm_given, given, q, status,
                                       position_tolerance=position_tolerance,
                                       orientation_tolerance=orientation_tolerance)  # fmt: skip
