@@ -150,7 +150,7 @@ SEAM = 1e-10
 def _at_seam(lim: np.ndarray, x: np.ndarray) -> bool:
     """Whether an angle of ``x`` (7,) lies at its joint's seam: within ``SEAM`` of ±π."""
     for j in range(7):
-        if lim[j, L_COVERS] != 0.0 and abs(x[j]) > math.pi - SEAM:
+        if abs(x[j]) > math.pi - SEAM and lim[j, L_COVERS] != 0.0:
             return True
     return False
 
@@ -169,7 +169,7 @@ def any_at_seam(q: np.ndarray, seams: np.ndarray) -> bool:
 def _match_seams(lim: np.ndarray, x: np.ndarray, ref: np.ndarray) -> None:
     """:func:`arm_ik.trajectory.candidates.match_seams` of ``x`` (7,) on ``ref`` (7,), in place."""
     for j in range(7):
-        if lim[j, L_COVERS] != 0.0 and abs(x[j]) > math.pi - SEAM and abs(x[j] - ref[j]) > math.pi:
+        if abs(x[j]) > math.pi - SEAM and lim[j, L_COVERS] != 0.0 and abs(x[j] - ref[j]) > math.pi:
             x[j] -= 2.0 * math.pi if x[j] > 0 else -2.0 * math.pi
 
 
