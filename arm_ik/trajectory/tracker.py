@@ -93,13 +93,13 @@ START_GAP = 1e-3
 """Where no frame-0 candidate comes within this L∞ distance [rad] of ``q0``, a ``q0`` that reaches
 frame 0 within the judge's tolerances may be frame 0 itself: the route from it and the route
 from an exact frame 0 (the step from ``q0`` costed) are both searched, and the cheaper is kept.
-Near a singular spherical joint the
-exact solutions of a pose a little off ``q0``'s lie far from it, whatever how little: from the
-paper arm's ``q0 = (0.3, 0, −0.2, 1, 0.4, 0, 0.1)`` (shoulder and wrist aligned), frame 0's
-position moved by 1e-11 m or by 1e-8 m, every closed-form solution is at least 0.218 rad away
-(the split a gimbal needs to tilt towards that offset), and the route swung out to frame 0 and
-back at frame 1 (0.193 and 0.170 rad at 1e-11 m, 3.47× the path's largest step, under the
-threshold: not marked). A regular ``q0`` off by ``δ`` has a solution about ``δ`` away."""
+Near a singular spherical joint the exact solutions of a pose a little off ``q0``'s lie far
+from it, however little: from the paper arm's ``q0 = (0.3, 0, −0.2, 1, 0.4, 0, 0.1)``
+(shoulder and wrist aligned), frame 0's position moved by 1e-11 m or by 1e-8 m, every
+closed-form solution is at least 0.218 rad away (the split a gimbal needs to tilt towards that
+offset), and the route swung out to frame 0 and back at frame 1 (0.193 and 0.170 rad at 1e-11
+m, 3.47× the path's largest step, under the threshold: not marked). A regular ``q0`` off by
+``δ`` has a solution about ``δ`` away."""
 REACH_MOVE = 0.9
 """Largest radial wrist move, as a share of the position tolerance, that brings a frame just
 beyond either end of the reach onto it (:func:`_onto_reach`; the exact solver's largest such move
