@@ -506,6 +506,9 @@ def test_an_angle_at_its_seam_is_written_on_the_neighbours_side() -> None:
     np.testing.assert_array_equal(out[0, [1, 3, 4, 5, 6]], q[0, [1, 3, 4, 5, 6]])
     assert np.abs(np.abs(out[0, [0, 2]]) - math.pi).max() <= SEAM
     assert match_seams(seams, q, q) is q  # nothing to flip: the input itself
+    from arm_ik.trajectory import kernels
+
+    assert kernels.SEAM == SEAM  # the compiled search's copy (numba reads its own module's)
 
 
 @pytest.mark.parametrize(

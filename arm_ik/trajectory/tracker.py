@@ -51,6 +51,7 @@ from arm_ik.pose import as_poses, orientation_error, position_error
 from arm_ik.solve import ORIENTATION_TOLERANCE, POSITION_TOLERANCE, judge, solve
 from arm_ik.trajectory import objectives, splits
 from arm_ik.trajectory.candidates import (
+    SEAM,
     Prepared,
     Windows,
     alignment_fit,
@@ -363,8 +364,10 @@ def track(
         branch[bad[found]] = closest.details["branch"][found]
     # An angle at its joint's ±π seam on its predecessor's side (match_seams): the search and
     # the refinement compare them so, and a frame left as the closed form wrote it is not a jump.
+    with np.errstate(invalid="ignore"):
+        at_seam = bool((np.abs(q[:, seams]) > math.pi - SEAM).any())
     previous = prev0
-    for t in range(n):
+    for t in range(n) if at_seam else ():  # frame by frame: each follows the one before
         if previous is not None and np.isfinite(q[t]).all():
             q[t] = match_seams(seams, q[t], previous)
         previous = q[t] if np.isfinite(q[t]).all() else previous
